@@ -1,0 +1,294 @@
+"""The analytic compass-gait walker with feet as a Gymnasium environment, for any task of ``biped_envs.tasks``."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from biped_envs.envs.rendering import WalkerRenderer
+from biped_envs.models import walker as wk
+from biped_envs.models.compass_gait import (
+    BETA,
+    DBETA,
+    DTH_ST,
+    DTH_SW,
+    N_INPUT,
+    TH_ST,
+    TH_SW,
+    U_HIP,
+    U_PUSH_X,
+    U_STANCE_ANKLE,
+    U_TRAILING_ANKLE,
+    WORK,
+)
+from biped_envs.models.params import CompassGaitParams, check_range
+from biped_envs.tasks import EpisodeSummary, Start, StepOutcome, Task, make_task
+
+# The RK8 substep: 0.01 s keeps the energy error near 1e-13 per step (docs/physics.md); shorter control steps use
+# a single shorter substep.
+MAX_SUBSTEP = 0.01
+PHASE_NAMES = ("single", "double", "double", "single")
+GAIT_STATE = [TH_ST, TH_SW, DTH_ST, DTH_SW]
+
+
+class CompassGaitEnv(gym.Env):
+    """
+    ## Description
+    The compass-gait biped of *A Rule Based Biped Dynamic Walking* (ch. 3.4–6): two straight legs joined at the
+    hip, point masses ``hip_mass`` at the hip and ``leg_mass`` on each leg ``leg_com`` from its foot, and massless
+    flat feet ``foot_length`` long with the ankle at ground level. The dynamics are analytic and hybrid: single
+    support (2 degrees of freedom), the four-bar double support of ch. 6 when the rear heel rises (integrated with
+    Lagrange multipliers and Baumgarte stabilisation), and standing at rest on two flat feet. Heel strikes are
+    plastic impacts located exactly inside the control step by root finding (thesis eq. 3.16–3.17). Conventions:
+    ``docs/conventions.md``. The task (``Passive``, ``Walk``, ``Start``, ``Recover``) sets the slope, the start,
+    the disturbances, the reward and success; see ``biped_envs.tasks``.
+
+    ## Action Space
+    ``Box(-1, 1, (3,), float32)``, torques normalised by their limits (values outside [-1, 1] saturate at them).
+    Torques act on legs, positive in the sense in which leg angles grow (an ankle push-off is negative).
+
+    | Num | Action | Limit (N·m) |
+    |-----|--------|-------------|
+    | 0 | hip torque on the swing (trailing) leg, reaction on the stance leg | ``max_hip_torque`` |
+    | 1 | stance (leading) ankle torque on the stance leg | ``max_ankle_torque`` |
+    | 2 | trailing ankle torque on the trailing leg (acts only in double support) | ``max_ankle_torque`` |
+
+    ## Observation Space
+    ``Box(-inf, inf, (8,), float64)``:
+
+    | Num | Observation | Unit |
+    |-----|-------------|------|
+    | 0 | θ_st, stance (leading) leg angle from the ground normal | rad |
+    | 1 | θ_sw, swing (trailing) leg angle | rad |
+    | 2 | θ̇_st | rad/s |
+    | 3 | θ̇_sw | rad/s |
+    | 4 | β, rear foot pitch about its toe (heel raised > 0; double support only) | rad |
+    | 5 | β̇ | rad/s |
+    | 6 | 1 in double support (both feet down), else 0 | – |
+    | 7 | 1 while the rear heel is raised (four-bar push-off), else 0 | – |
+
+    ## Rewards
+    The task's terms (``biped_envs.tasks``), each in ``info`` as ``reward_<term>``: ``forward`` (Passive) or
+    ``speed`` (level ground), ``alive``, ``energy`` (positive actuator work) and ``ctrl``.
+
+    ## Starting State
+    The task's start: a post-impact single-support state with uniform noise of ``reset_noise_scale``, or (Start)
+    standing still on both feet with a random stance width. ``init_state`` (kwarg or ``reset(options=...)``) starts
+    exactly at that post-impact state ``(θ_st, θ_sw, θ̇_st, θ̇_sw)`` without noise; with both rates zero and
+    θ_sw = −θ_st the walker stands at rest on both feet.
+
+    ## Episode End
+    Terminated when the walker falls: the hip reaches the ground, a stance foot lifts off, a contact leaves its
+    friction cone (|F_x| > μ F_y), the centre of pressure would leave a foot (the ankle torque cannot be held), or
+    the state stops being finite; ``info["fall_reason"]`` says which. Truncated by ``TimeLimit``
+    (``max_episode_steps`` of the registration).
+
+    ## Arguments
+    | Parameter | Default | Description |
+    |-----------|---------|-------------|
+    | ``task`` | ``"Walk"`` | ``"Passive"``, ``"Walk"``, ``"Start"``, ``"Recover"`` |
+    | ``slope`` | task's (3° Passive, else 0) | ground slope γ (rad), downhill positive |
+    | ``init_state`` | ``None`` | exact post-impact start state |
+    | ``hip_mass`` / ``leg_mass`` | 10 / 5 | kg |
+    | ``leg_length`` / ``leg_com`` | 1.0 / 0.5 | m; ``leg_com`` = a, from the foot |
+    | ``gravity`` | 9.81 | m/s² |
+    | ``foot_length`` / ``ankle_from_heel`` | 0.30 / middle | m |
+    | ``friction`` | 0.8 | static friction coefficient μs (thesis ch. 5) |
+    | ``dt`` | 0.01 | control step (s) |
+    | ``max_hip_torque`` / ``max_ankle_torque`` | 30 / 30 | N·m |
+    | ``render_mode`` | ``None`` | ``"rgb_array"`` or ``"human"`` |
+    | ``**task_kwargs`` | | the task's parameters (``target_speed``, ``push_force_range``, reward weights, ...) |
+
+    ## Version History
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
+
+    def __init__(self, task: str | Task = "Walk", slope: float | None = None, init_state=None,
+                 hip_mass: float = 10.0, leg_mass: float = 5.0, leg_length: float = 1.0, leg_com: float = 0.5,
+                 gravity: float = 9.81, foot_length: float = 0.30, ankle_from_heel: float | None = None,
+                 friction: float = 0.8, dt: float = 0.01, max_hip_torque: float = 30.0,
+                 max_ankle_torque: float = 30.0, render_mode: str | None = None, **task_kwargs: Any) -> None:
+        self.task = task if isinstance(task, Task) else make_task(task, **task_kwargs)
+        if isinstance(task, Task) and task_kwargs:
+            raise ValueError(f"task_kwargs {sorted(task_kwargs)} given with a Task instance: set them on the task")
+        slope = self.task.default_slope if slope is None else slope
+        self.params = CompassGaitParams(hip_mass=hip_mass, leg_mass=leg_mass, leg_length=leg_length,
+                                        leg_com=leg_com, gravity=gravity, slope=slope, foot_length=foot_length,
+                                        ankle_from_heel=ankle_from_heel, friction=friction)
+        self.task.weight_length = self.params.total_mass * gravity * leg_length
+        self.dt = check_range("dt", dt, 0.0, 0.1, low_open=True)
+        self._max_hip_torque = check_range("max_hip_torque", max_hip_torque, 0.0, 1e4)
+        self._max_ankle_torque = check_range("max_ankle_torque", max_ankle_torque, 0.0, 1e4)
+        self._init_state = None if init_state is None else self._validated_init_state(init_state)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, "
+                             f"got {render_mode!r}")
+        self.render_mode = render_mode
+        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
+
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(8,), dtype=np.float64)
+        self._p = self.params.as_array()
+        self._u = np.zeros(N_INPUT)
+        self._torque_scale = np.array([self._max_hip_torque, self._max_ankle_torque, self._max_ankle_torque])
+        self._state = wk.new_walker_state()
+        self._time = 0.0
+        self._start_x = 0.0
+        self._renderer: WalkerRenderer | None = None
+
+    # --- Gymnasium API ----------------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        init_state = self._init_state
+        if options is not None and options.get("init_state") is not None:
+            init_state = self._validated_init_state(options["init_state"])
+        start = Start(gait_state=init_state) if init_state is not None else self.task.sample_start(self.np_random)
+        self._state = self._initial_walker_state(start)
+        self.task.reset_disturbances(self.np_random)
+        self._u[:] = 0.0
+        self._time = 0.0
+        self._start_x = self._hip_x()
+        if self.render_mode == "human":
+            self.render()
+        return self._observation(), self._info({})
+
+    def step(self, action):
+        action = np.asarray(action, dtype=np.float64).reshape(3)
+        if not np.all(np.isfinite(action)):
+            raise ValueError(f"action must be finite, got {action}")
+        action = np.clip(action, -1.0, 1.0)
+        s, u = self._state, self._u
+        u[U_HIP:U_TRAILING_ANKLE + 1] = action * self._torque_scale
+        u[U_PUSH_X] = self.task.push_force(self._time, self.np_random)
+        x_before, work_before = self._hip_x(), s[WORK]
+        wk.walker_step(s, u, self._p, self.dt, MAX_SUBSTEP)
+        if s[wk.HEEL_STRUCK] and s[wk.MODE] == wk.SINGLE and self.task.stop_at_heel_strike(self.np_random):
+            wk.come_to_rest(s)
+        self._time += self.dt
+        fallen = s[wk.MODE] == wk.FALLEN
+        outcome = StepOutcome(dx=self._hip_x() - x_before, dt=self.dt, positive_work=s[WORK] - work_before,
+                              action=action, fallen=fallen)
+        terms = self.task.reward_terms(outcome)
+        reward = float(sum(terms.values()))
+        if self.render_mode == "human":
+            self.render()
+        info = self._info(terms)
+        return self._observation(), reward, bool(fallen), False, info
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' to gym.make")
+            return None
+        if self._renderer is None:
+            self._renderer = WalkerRenderer(self.render_mode, self.metadata["render_fps"])
+        s, L = self._state, self.params.leg_length
+        stance_ankle = np.array([s[wk.STANCE_X], 0.0])
+        hip = stance_ankle + L * np.array([math.sin(s[TH_ST]), math.cos(s[TH_ST])])
+        swing_ankle = hip - L * np.array([math.sin(s[TH_SW]), math.cos(s[TH_SW])])
+        heel, toe = self.params.ankle_from_heel, self.params.toe_length
+        stance_foot = (stance_ankle - [heel, 0.0], stance_ankle + [toe, 0.0])
+        if s[wk.MODE] == wk.PUSH_OFF:  # the rear foot pitched about its toe
+            toe_point = np.array([s[wk.STANCE_X] + s[wk.TOE_X], 0.0])
+            direction = np.array([-math.cos(s[BETA]), math.sin(s[BETA])])
+            swing_foot = (toe_point + self.params.foot_length * direction, toe_point)
+        else:
+            swing_foot = (swing_ankle - [heel, 0.0], swing_ankle + [toe, 0.0])
+        stance_leg = int(s[wk.STANCE_LEG])
+        ankles = [None, None]
+        feet = [None, None]
+        ankles[stance_leg], ankles[1 - stance_leg] = stance_ankle, swing_ankle
+        feet[stance_leg], feet[1 - stance_leg] = stance_foot, swing_foot
+        zmp, _ = wk.contact_summary(s, self._u, self._p)
+        return self._renderer.draw(self.params.slope, hip, tuple(ankles), tuple(feet), stance_leg, zmp,
+                                   s[wk.STANCE_X])
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # --- helpers ----------------------------------------------------------------------------------------------
+    @property
+    def state(self) -> np.ndarray:
+        """The complete walker array (see ``biped_envs.models.walker``), a copy."""
+        return self._state.copy()
+
+    def episode_summary(self) -> EpisodeSummary:
+        s = self._state
+        return EpisodeSummary(fallen=bool(s[wk.MODE] == wk.FALLEN), steps_taken=int(s[wk.STEPS]),
+                              at_rest=bool(s[wk.MODE] == wk.REST), distance=self._hip_x() - self._start_x,
+                              duration=self._time)
+
+    def _validated_init_state(self, init_state) -> np.ndarray:
+        state = np.asarray(init_state, dtype=np.float64)
+        if state.shape != (4,) or not np.all(np.isfinite(state)):
+            raise ValueError(f"init_state must be 4 finite numbers (θ_st, θ_sw, θ̇_st, θ̇_sw), got {init_state!r}")
+        if np.any(np.abs(state[:2]) >= math.pi / 2):
+            raise ValueError(f"init_state leg angles must lie in (-π/2, π/2), got {state[:2]}")
+        return state
+
+    def _initial_walker_state(self, start: Start) -> np.ndarray:
+        s = wk.new_walker_state()
+        if start.gait_state is not None:
+            s[GAIT_STATE] = start.gait_state
+            at_rest = start.gait_state[2] == 0.0 and start.gait_state[3] == 0.0 and \
+                start.gait_state[1] == -start.gait_state[0]
+            s[wk.MODE] = wk.REST if at_rest else wk.SINGLE
+        else:
+            s[TH_ST], s[TH_SW] = -start.rest_half_angle, start.rest_half_angle
+            s[wk.MODE] = wk.REST
+        # Before the first heel strike the "last post-impact state" is the start.
+        s[wk.POST_IMPACT:wk.POST_IMPACT + 4] = s[GAIT_STATE]
+        return s
+
+    def _cost_of_transport(self, work: float, distance: float) -> float:
+        """Mechanical cost of transport: positive work / (weight × distance); inf if work was done standing still."""
+        if distance > 0.0:
+            return work / (self.task.weight_length / self.params.leg_length * distance)
+        return 0.0 if work == 0.0 else math.inf
+
+    def _hip_x(self) -> float:
+        s = self._state
+        return s[wk.STANCE_X] + self.params.leg_length * math.sin(s[TH_ST])
+
+    def _observation(self) -> np.ndarray:
+        s = self._state
+        mode = s[wk.MODE]
+        return np.array([s[TH_ST], s[TH_SW], s[DTH_ST], s[DTH_SW], s[BETA], s[DBETA],
+                         1.0 if mode == wk.REST or mode == wk.PUSH_OFF else 0.0,
+                         1.0 if mode == wk.PUSH_OFF else 0.0])
+
+    def _info(self, terms: dict[str, float]) -> dict[str, Any]:
+        s = self._state
+        mode = int(s[wk.MODE])
+        zmp, zmp_in_support = wk.contact_summary(s, self._u, self._p)
+        distance = self._hip_x() - self._start_x
+        work = s[WORK]
+        info = {
+            "x_position": self._hip_x(),
+            "x_velocity": self.params.leg_length * math.cos(s[TH_ST]) * s[DTH_ST],
+            "distance": distance,
+            "steps_taken": int(s[wk.STEPS]),
+            "heel_strike": bool(s[wk.HEEL_STRUCK]),
+            "post_impact_state": s[wk.POST_IMPACT:wk.POST_IMPACT + 4].copy(),
+            "phase": PHASE_NAMES[mode],
+            "zmp": zmp,
+            "zmp_in_support": bool(zmp_in_support),
+            "slip": bool(s[wk.SLIPPED]),
+            "fallen": mode == wk.FALLEN,
+            "fall_reason": wk.FALL_REASONS[int(s[wk.FALL_REASON])],
+            "positive_work": work,
+            "cot": self._cost_of_transport(work, distance),
+        }
+        for name, value in terms.items():
+            info["reward_" + name] = value
+        # Every step says whether the episode would count as a success if it ended now, so that the value read at
+        # the last step (as SB3's EvalCallback does) is right whether the episode terminated or was truncated.
+        info["is_success"] = self.task.is_success(self.episode_summary())
+        return info

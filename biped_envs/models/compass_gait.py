@@ -1,0 +1,327 @@
+"""Compass gait with massless flat feet: continuous dynamics, contact forces and impact maps (thesis ch. 3.4–6).
+
+Conventions (docs/conventions.md): slope frame with x along the ground in the walking direction and y along its
+normal; gravity ``g (sin γ, −cos γ)``. Leg angles θ from the ground normal to the foot→hip line, positive when the
+hip is ahead of the foot. Torques act on legs, positive in the sense in which θ grows.
+
+The walker is three point masses: ``hip_mass`` at the hip, ``leg_mass`` on each leg at a = ``leg_com`` from its
+foot (b = L − a from the hip). With the stance ankle at the origin, in the state ``(θ1, θ2) = (θ_st, θ_sw)``:
+
+    hip          H  = L (sin θ1, cos θ1)
+    stance mass  P1 = a (sin θ1, cos θ1)
+    swing mass   P2 = H − b (sin θ2, cos θ2)
+
+Lagrange's equations (thesis eq. 3.15, re-derived: the thesis prints the Coriolis matrix with a sign error and
+drops the slope) give ``M(q) q̈ + c(q, q̇) + G(q) = Q`` with
+
+    M = [[mH L² + m a² + m L², −m L b cos(θ1 − θ2)], [−m L b cos(θ1 − θ2), m b²]]
+    c = [−m L b sin(θ1 − θ2) θ̇2², m L b sin(θ1 − θ2) θ̇1²]
+    G = [−(mH L + m a + m L) g sin(θ1 + γ), m b g sin(θ2 + γ)]
+    Q = [τ_ankle − τ_hip, τ_hip] + J_Hᵀ F_push
+
+Double support with the rear heel raised is the four-bar of thesis ch. 6: coordinates ``(θ_front, θ_rear, β)``
+with the rear foot (massless, pitch β about its toe) closing the loop; it is integrated with Lagrange multipliers
+and Baumgarte stabilisation (eq. 6.9–6.14) and the multiplier is the toe's ground reaction.
+
+All functions are numba kernels on float arrays so that the single env and the batched env share them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from biped_envs.models.linalg import solve_in_place
+from biped_envs.models.params import (
+    BAUMGARTE,
+    FOOT_HEEL,
+    FOOT_TOE,
+    FRICTION,
+    GRAVITY,
+    HIP_MASS,
+    LEG_COM,
+    LEG_LENGTH,
+    LEG_MASS,
+    SLOPE,
+)
+
+# Layout of the integrated state vector.
+TH_ST = 0  # stance (front) leg angle
+TH_SW = 1  # swing (rear) leg angle
+BETA = 2  # rear foot pitch about its toe (four-bar only)
+DTH_ST = 3
+DTH_SW = 4
+DBETA = 5
+WORK = 6  # cumulative positive actuator work
+TOE_X = 7  # rear toe position relative to the front ankle (four-bar only; constant)
+N_STATE = 8
+
+# Layout of the input vector (held constant over a control step).
+U_HIP = 0
+U_STANCE_ANKLE = 1
+U_TRAILING_ANKLE = 2
+U_PUSH_X = 3
+U_PUSH_Y = 4
+N_INPUT = 5
+
+
+@njit(cache=True)
+def _gravity_vector(p):
+    g = p[GRAVITY]
+    return g * math.sin(p[SLOPE]), -g * math.cos(p[SLOPE])
+
+
+@njit(cache=True)
+def leg_dynamics(th1, th2, dth1, dth2, p):
+    """Mass matrix entries, and the bias vector c + G, of the two-leg system (module docstring)."""
+    mh, m, L, a = p[HIP_MASS], p[LEG_MASS], p[LEG_LENGTH], p[LEG_COM]
+    b = L - a
+    g = p[GRAVITY]
+    gamma = p[SLOPE]
+    c12 = math.cos(th1 - th2)
+    s12 = math.sin(th1 - th2)
+    m11 = mh * L * L + m * a * a + m * L * L
+    m12 = -m * L * b * c12
+    m22 = m * b * b
+    bias1 = -m * L * b * s12 * dth2 * dth2 - (mh * L + m * a + m * L) * g * math.sin(th1 + gamma)
+    bias2 = m * L * b * s12 * dth1 * dth1 + m * b * g * math.sin(th2 + gamma)
+    return m11, m12, m22, bias1, bias2
+
+
+@njit(cache=True)
+def single_support_accel(x, u, p):
+    """Leg angular accelerations in single support under the inputs ``u``."""
+    th1, th2, dth1, dth2 = x[TH_ST], x[TH_SW], x[DTH_ST], x[DTH_SW]
+    m11, m12, m22, bias1, bias2 = leg_dynamics(th1, th2, dth1, dth2, p)
+    L = p[LEG_LENGTH]
+    push1 = L * (math.cos(th1) * u[U_PUSH_X] - math.sin(th1) * u[U_PUSH_Y])
+    q1 = u[U_STANCE_ANKLE] - u[U_HIP] + push1 - bias1
+    q2 = u[U_HIP] - bias2
+    det = m11 * m22 - m12 * m12
+    return (m22 * q1 - m12 * q2) / det, (m11 * q2 - m12 * q1) / det
+
+
+@njit(cache=True)
+def mass_accelerations(th1, th2, dth1, dth2, ddth1, ddth2, p):
+    """Σ m_i a_i of the three point masses (slope frame), the total rate of change of linear momentum."""
+    mh, m, L, a = p[HIP_MASS], p[LEG_MASS], p[LEG_LENGTH], p[LEG_COM]
+    b = L - a
+    s1, c1, s2, c2 = math.sin(th1), math.cos(th1), math.sin(th2), math.cos(th2)
+    # d²/dt² of r(θ) = l (sin θ, cos θ) is l (cos θ θ̈ − sin θ θ̇², −sin θ θ̈ − cos θ θ̇²).
+    ax1 = c1 * ddth1 - s1 * dth1 * dth1
+    ay1 = -s1 * ddth1 - c1 * dth1 * dth1
+    ax2 = c2 * ddth2 - s2 * dth2 * dth2
+    ay2 = -s2 * ddth2 - c2 * dth2 * dth2
+    fx = (mh + m) * L * ax1 + m * a * ax1 - m * b * ax2
+    fy = (mh + m) * L * ay1 + m * a * ay1 - m * b * ay2
+    return fx, fy
+
+
+@njit(cache=True)
+def single_support_reaction(x, u, p):
+    """Ground reaction on the stance foot ``(F_x, F_y)`` in single support (Newton: Σ m a = F + F_push + m g)."""
+    dd1, dd2 = single_support_accel(x, u, p)
+    fx, fy = mass_accelerations(x[TH_ST], x[TH_SW], x[DTH_ST], x[DTH_SW], dd1, dd2, p)
+    gx, gy = _gravity_vector(p)
+    mtot = p[HIP_MASS] + 2.0 * p[LEG_MASS]
+    return fx - mtot * gx - u[U_PUSH_X], fy - mtot * gy - u[U_PUSH_Y]
+
+
+@njit(cache=True)
+def single_support_rhs(x, u, p, dx):
+    dd1, dd2 = single_support_accel(x, u, p)
+    dx[:] = 0.0
+    dx[TH_ST] = x[DTH_ST]
+    dx[TH_SW] = x[DTH_SW]
+    dx[DTH_ST] = dd1
+    dx[DTH_SW] = dd2
+    dx[WORK] = max(0.0, u[U_STANCE_ANKLE] * x[DTH_ST]) + max(0.0, u[U_HIP] * (x[DTH_SW] - x[DTH_ST]))
+
+
+@njit(cache=True)
+def push_off_solve(x, u, p):
+    """Four-bar double support (thesis eq. 6.9–6.14): accelerations of (θ_front, θ_rear, β) and the toe reaction.
+
+    Coordinates q = (θ1, θ2, β): front leg, rear leg and rear-foot pitch about its toe. The loop closure
+    Φ(q) = H(θ1) − L (sin θ2, cos θ2) − (toe + l_t (−cos β, sin β)) = 0 says that the rear ankle reached down the
+    rear leg is the ankle reached from the toe along the foot. The KKT system
+    [[M, Φ_qᵀ], [Φ_q, 0]] [q̈; λ] = [Q − c − G; Γ − 2k Φ̇ − k² Φ] is solved with Baumgarte rate k; the foot is
+    massless, so M has a zero β row and the toe's ground reaction is −λ.
+    """
+    th1, th2, beta = x[TH_ST], x[TH_SW], x[BETA]
+    dth1, dth2, dbeta = x[DTH_ST], x[DTH_SW], x[DBETA]
+    L = p[LEG_LENGTH]
+    lt = p[FOOT_TOE]
+    k = p[BAUMGARTE]
+    m11, m12, m22, bias1, bias2 = leg_dynamics(th1, th2, dth1, dth2, p)
+    s1, c1, s2, c2 = math.sin(th1), math.cos(th1), math.sin(th2), math.cos(th2)
+    sb, cb = math.sin(beta), math.cos(beta)
+    kkt = np.zeros((5, 5))
+    rhs = np.zeros(5)
+    kkt[0, 0] = m11
+    kkt[0, 1] = m12
+    kkt[1, 0] = m12
+    kkt[1, 1] = m22
+    # Φ_q: columns ∂Φ/∂θ1, ∂Φ/∂θ2, ∂Φ/∂β.
+    jac = np.empty((2, 3))
+    jac[0, 0], jac[1, 0] = L * c1, -L * s1
+    jac[0, 1], jac[1, 1] = -L * c2, L * s2
+    jac[0, 2], jac[1, 2] = -lt * sb, -lt * cb
+    for r in range(2):
+        for c in range(3):
+            kkt[3 + r, c] = jac[r, c]
+            kkt[c, 3 + r] = jac[r, c]
+    u_hip, u_front, u_rear = u[U_HIP], u[U_STANCE_ANKLE], u[U_TRAILING_ANKLE]
+    push1 = L * (c1 * u[U_PUSH_X] - s1 * u[U_PUSH_Y])
+    rhs[0] = u_front - u_hip + push1 - bias1
+    rhs[1] = u_hip + u_rear - bias2
+    rhs[2] = -u_rear
+    phi_x = L * s1 - L * s2 - (x[TOE_X] - lt * cb)
+    phi_y = L * c1 - L * c2 - lt * sb
+    dphi_x = jac[0, 0] * dth1 + jac[0, 1] * dth2 + jac[0, 2] * dbeta
+    dphi_y = jac[1, 0] * dth1 + jac[1, 1] * dth2 + jac[1, 2] * dbeta
+    gamma_x = L * s1 * dth1 * dth1 - L * s2 * dth2 * dth2 + lt * cb * dbeta * dbeta
+    gamma_y = L * c1 * dth1 * dth1 - L * c2 * dth2 * dth2 - lt * sb * dbeta * dbeta
+    rhs[3] = gamma_x - 2.0 * k * dphi_x - k * k * phi_x
+    rhs[4] = gamma_y - 2.0 * k * dphi_y - k * k * phi_y
+    sol = solve_in_place(kkt, rhs)
+    return sol[0], sol[1], sol[2], -sol[3], -sol[4]
+
+
+@njit(cache=True)
+def push_off_rhs(x, u, p, dx):
+    dd1, dd2, ddb, _, _ = push_off_solve(x, u, p)
+    dx[:] = 0.0
+    dx[TH_ST] = x[DTH_ST]
+    dx[TH_SW] = x[DTH_SW]
+    dx[BETA] = x[DBETA]
+    dx[DTH_ST] = dd1
+    dx[DTH_SW] = dd2
+    dx[DBETA] = ddb
+    dx[WORK] = (max(0.0, u[U_STANCE_ANKLE] * x[DTH_ST]) + max(0.0, u[U_HIP] * (x[DTH_SW] - x[DTH_ST]))
+                + max(0.0, u[U_TRAILING_ANKLE] * (x[DTH_SW] - x[DBETA])))
+
+
+@njit(cache=True)
+def push_off_reactions(x, u, p):
+    """Ground reactions ``(F_front_x, F_front_y, F_toe_x, F_toe_y)`` in the four-bar double support."""
+    dd1, dd2, _, toe_x, toe_y = push_off_solve(x, u, p)
+    fx, fy = mass_accelerations(x[TH_ST], x[TH_SW], x[DTH_ST], x[DTH_SW], dd1, dd2, p)
+    gx, gy = _gravity_vector(p)
+    mtot = p[HIP_MASS] + 2.0 * p[LEG_MASS]
+    return (fx - mtot * gx - u[U_PUSH_X] - toe_x, fy - mtot * gy - u[U_PUSH_Y] - toe_y, toe_x, toe_y)
+
+
+@njit(cache=True)
+def rest_reactions(x, u, p):
+    """Ground reactions ``(F_front_x, F_front_y, F_rear_x, F_rear_y)`` standing still on two flat feet.
+
+    Statics of the two legs (moments about the hip, torques in the leg-angle sense) and of the whole walker:
+        −L cos θ2 R_rx + L sin θ2 R_ry − m g b sin(θ2 + γ) + τ_rear + τ_hip = 0
+        −L cos θ1 R_fx + L sin θ1 R_fy − m g b sin(θ1 + γ) + τ_front − τ_hip = 0
+        R_fx + R_rx + F_push_x + m_tot g_x = 0,   R_fy + R_ry + F_push_y + m_tot g_y = 0
+    The push acts at the hip, so it enters only the force balance. (Thesis ch. 5.1.4 solves the symmetric,
+    torque-free case; its printed R_x lacks a factor tan α on the leg-mass term: R_x = tan α (m g a / L + M g / 2).)
+    """
+    th1, th2 = x[TH_ST], x[TH_SW]
+    m, L, a = p[LEG_MASS], p[LEG_LENGTH], p[LEG_COM]
+    b = L - a
+    g = p[GRAVITY]
+    gamma = p[SLOPE]
+    gx, gy = _gravity_vector(p)
+    mtot = p[HIP_MASS] + 2.0 * m
+    a_mat = np.zeros((4, 4))
+    rhs = np.zeros(4)
+    # unknowns: R_fx, R_fy, R_rx, R_ry
+    a_mat[0, 2], a_mat[0, 3] = -L * math.cos(th2), L * math.sin(th2)
+    rhs[0] = m * g * b * math.sin(th2 + gamma) - u[U_TRAILING_ANKLE] - u[U_HIP]
+    a_mat[1, 0], a_mat[1, 1] = -L * math.cos(th1), L * math.sin(th1)
+    rhs[1] = m * g * b * math.sin(th1 + gamma) - u[U_STANCE_ANKLE] + u[U_HIP]
+    a_mat[2, 0], a_mat[2, 2] = 1.0, 1.0
+    rhs[2] = -u[U_PUSH_X] - mtot * gx
+    a_mat[3, 1], a_mat[3, 3] = 1.0, 1.0
+    rhs[3] = -u[U_PUSH_Y] - mtot * gy
+    sol = solve_in_place(a_mat, rhs)
+    return sol[0], sol[1], sol[2], sol[3]
+
+
+@njit(cache=True)
+def _cross(rx, ry, vx, vy):
+    return rx * vy - ry * vx
+
+
+@njit(cache=True)
+def _impact_momenta(th1, th2, dth1, dth2, p):
+    """Angular momenta that the heel strike conserves, in coordinates (θ1, θ2, θ̇1, θ̇2) whose stance foot is fixed.
+
+    Returns the whole walker's momentum about the stance foot and about the swing foot, and each leg mass's momentum
+    about the hip. Before the impact the landing foot is the swing foot; after it the coordinates swap roles.
+    """
+    mh, m, L, a = p[HIP_MASS], p[LEG_MASS], p[LEG_LENGTH], p[LEG_COM]
+    b = L - a
+    s1, c1, s2, c2 = math.sin(th1), math.cos(th1), math.sin(th2), math.cos(th2)
+    hx, hy = L * s1, L * c1
+    vhx, vhy = L * c1 * dth1, -L * s1 * dth1
+    p1x, p1y = a * s1, a * c1
+    v1x, v1y = a * c1 * dth1, -a * s1 * dth1
+    p2x, p2y = hx - b * s2, hy - b * c2
+    v2x, v2y = vhx - b * c2 * dth2, vhy + b * s2 * dth2
+    fx, fy = hx - L * s2, hy - L * c2  # swing foot
+    about_stance_foot = (mh * _cross(hx, hy, vhx, vhy) + m * _cross(p1x, p1y, v1x, v1y)
+                         + m * _cross(p2x, p2y, v2x, v2y))
+    about_swing_foot = (mh * _cross(hx - fx, hy - fy, vhx, vhy) + m * _cross(p1x - fx, p1y - fy, v1x, v1y)
+                        + m * _cross(p2x - fx, p2y - fy, v2x, v2y))
+    stance_leg_about_hip = m * _cross(p1x - hx, p1y - hy, v1x, v1y)
+    swing_leg_about_hip = m * _cross(p2x - hx, p2y - hy, v2x, v2y)
+    return about_stance_foot, about_swing_foot, stance_leg_about_hip, swing_leg_about_hip
+
+
+@njit(cache=True)
+def heel_strike_rates(th1, th2, dth1, dth2, p):
+    """Post-impact leg rates (new stance, new swing) of the plastic heel strike (thesis eq. 3.16–3.17).
+
+    Conserved: the whole walker's angular momentum about the landing foot, and the trailing leg's angular momentum
+    about the hip. Derived here from the point-mass momenta directly: the thesis' printed Q⁺/Q⁻ matrices carry
+    typos. After the impact the new stance leg is the old swing leg (angle θ2) and the new swing leg the old stance
+    leg (θ1); in the new coordinates the landing foot is the origin and the old stance foot is the swing foot.
+    """
+    _, h_foot, h_trail, _ = _impact_momenta(th1, th2, dth1, dth2, p)
+    # The post-impact momenta are linear in the new rates (w1, w2): build the 2x2 map column by column.
+    a11, _, _, a21 = _impact_momenta(th2, th1, 1.0, 0.0, p)
+    a12, _, _, a22 = _impact_momenta(th2, th1, 0.0, 1.0, p)
+    det = a11 * a22 - a12 * a21
+    w1 = (h_foot * a22 - a12 * h_trail) / det
+    w2 = (a11 * h_trail - a21 * h_foot) / det
+    return w1, w2
+
+
+@njit(cache=True)
+def kinetic_energy(th1, th2, dth1, dth2, p):
+    m11, m12, m22, _, _ = leg_dynamics(th1, th2, 0.0, 0.0, p)
+    return 0.5 * (m11 * dth1 * dth1 + 2.0 * m12 * dth1 * dth2 + m22 * dth2 * dth2)
+
+
+@njit(cache=True)
+def potential_energy(th1, th2, p):
+    """Gravitational energy relative to the stance ankle's height (thesis ch. 3.5)."""
+    mh, m, L, a = p[HIP_MASS], p[LEG_MASS], p[LEG_LENGTH], p[LEG_COM]
+    b = L - a
+    gamma = p[SLOPE]
+    return p[GRAVITY] * ((mh * L + m * a + m * L) * math.cos(th1 + gamma) - m * b * math.cos(th2 + gamma))
+
+
+@njit(cache=True)
+def centre_of_mass_x(th1, th2, p):
+    """Horizontal (along-ground) position of the centre of mass relative to the stance ankle."""
+    mh, m, L, a = p[HIP_MASS], p[LEG_MASS], p[LEG_LENGTH], p[LEG_COM]
+    b = L - a
+    s1, s2 = math.sin(th1), math.sin(th2)
+    return ((mh + m) * L * s1 + m * a * s1 - m * b * s2) / (mh + 2.0 * m)
+
+
+@njit(cache=True)
+def foot_limits(p):
+    """(heel, toe) distances of the foot edges from the ankle, and the friction coefficient."""
+    return p[FOOT_HEEL], p[FOOT_TOE], p[FRICTION]

@@ -1,0 +1,162 @@
+"""Physical parameters of the analytic walkers, validated once and packed into a float array for the kernels."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+# Index of each parameter in the array the numba kernels take (`CompassGaitParams.as_array`).
+HIP_MASS = 0
+LEG_MASS = 1
+LEG_LENGTH = 2
+LEG_COM = 3  # a: distance of the leg's point mass from the foot
+GRAVITY = 4
+SLOPE = 5
+FOOT_HEEL = 6  # distance from the heel to the ankle
+FOOT_TOE = 7  # distance from the ankle to the toe
+FRICTION = 8
+BAUMGARTE = 9  # 1/s: constraint stabilisation rate of the four-bar double support
+N_PARAMS = 10
+
+
+def check_range(name: str, value: float, low: float, high: float, *, low_open: bool = False,
+                high_open: bool = False) -> float:
+    """Return ``value`` as a float or raise a ValueError naming the parameter and its allowed range."""
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a real number, got {value!r}") from None
+    below = value <= low if low_open else value < low
+    above = value >= high if high_open else value > high
+    if not math.isfinite(value) or below or above:
+        left = "(" if low_open else "["
+        right = ")" if high_open else "]"
+        raise ValueError(f"{name} must lie in {left}{low}, {high}{right}, got {value!r}")
+    return value
+
+
+@dataclass(frozen=True)
+class CompassGaitParams:
+    """The compass gait of thesis ch. 3.4 with massless flat feet (ch. 4–6).
+
+    Point masses: ``hip_mass`` at the hip and ``leg_mass`` on each leg at ``leg_com`` (a) from the foot, so
+    b = ``leg_length`` − a from the hip. Each foot is massless and flat, ``foot_length`` long, with the ankle at
+    ground level ``ankle_from_heel`` from its heel (default: the middle of the foot). ``foot_length = 0`` gives
+    point feet, which can carry no ankle torque.
+    """
+
+    hip_mass: float = 10.0
+    leg_mass: float = 5.0
+    leg_length: float = 1.0
+    leg_com: float = 0.5
+    gravity: float = 9.81
+    slope: float = 0.0
+    foot_length: float = 0.30
+    ankle_from_heel: float | None = None
+    friction: float = 0.8
+    baumgarte_rate: float = 20.0
+    _array: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "hip_mass", check_range("hip_mass", self.hip_mass, 0.0, 1e4, low_open=True))
+        set_(self, "leg_mass", check_range("leg_mass", self.leg_mass, 0.0, 1e4, low_open=True))
+        set_(self, "leg_length", check_range("leg_length", self.leg_length, 0.0, 100.0, low_open=True))
+        set_(self, "leg_com", check_range("leg_com", self.leg_com, 0.0, self.leg_length, low_open=True,
+                                          high_open=True))
+        set_(self, "gravity", check_range("gravity", self.gravity, 0.0, 1e3, low_open=True))
+        set_(self, "slope", check_range("slope", self.slope, -math.pi / 4, math.pi / 4))
+        set_(self, "foot_length", check_range("foot_length", self.foot_length, 0.0, self.leg_length))
+        heel = self.foot_length / 2 if self.ankle_from_heel is None else self.ankle_from_heel
+        set_(self, "ankle_from_heel", check_range("ankle_from_heel", heel, 0.0, self.foot_length))
+        set_(self, "friction", check_range("friction", self.friction, 0.0, 10.0, low_open=True))
+        set_(self, "baumgarte_rate", check_range("baumgarte_rate", self.baumgarte_rate, 0.0, 1e3))
+        array = np.zeros(N_PARAMS)
+        array[HIP_MASS] = self.hip_mass
+        array[LEG_MASS] = self.leg_mass
+        array[LEG_LENGTH] = self.leg_length
+        array[LEG_COM] = self.leg_com
+        array[GRAVITY] = self.gravity
+        array[SLOPE] = self.slope
+        array[FOOT_HEEL] = self.ankle_from_heel
+        array[FOOT_TOE] = self.foot_length - self.ankle_from_heel
+        array[FRICTION] = self.friction
+        array[BAUMGARTE] = self.baumgarte_rate
+        array.flags.writeable = False
+        set_(self, "_array", array)
+
+    @property
+    def total_mass(self) -> float:
+        return self.hip_mass + 2 * self.leg_mass
+
+    @property
+    def toe_length(self) -> float:
+        """Distance from the ankle to the toe."""
+        return self.foot_length - self.ankle_from_heel
+
+    def as_array(self) -> np.ndarray:
+        """The parameters as the read-only float array the kernels index with the constants of this module."""
+        return self._array
+
+    def as_dict(self) -> dict[str, float]:
+        values = asdict(self)
+        values.pop("_array")
+        return values
+
+
+# Indices of the rimless wheel's parameter array.
+RW_LEG_LENGTH = 0
+RW_GRAVITY = 1
+RW_SLOPE = 2
+RW_SPOKES = 3
+
+
+@dataclass(frozen=True)
+class RimlessWheelParams:
+    """Rimless wheel (thesis ch. 3.2): a point mass on ``spokes`` massless spokes of ``leg_length``."""
+
+    spokes: int = 8
+    leg_length: float = 1.0
+    gravity: float = 9.81
+    slope: float = 0.08
+    _array: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.spokes, bool) or int(self.spokes) != self.spokes or not 3 <= self.spokes <= 1000:
+            raise ValueError(f"spokes must be an integer in [3, 1000], got {self.spokes!r}")
+        set_ = object.__setattr__
+        set_(self, "spokes", int(self.spokes))
+        set_(self, "leg_length", check_range("leg_length", self.leg_length, 0.0, 100.0, low_open=True))
+        set_(self, "gravity", check_range("gravity", self.gravity, 0.0, 1e3, low_open=True))
+        set_(self, "slope", check_range("slope", self.slope, -math.pi / 4, math.pi / 4))
+        array = np.array([self.leg_length, self.gravity, self.slope, float(self.spokes)])
+        array.flags.writeable = False
+        set_(self, "_array", array)
+
+    @property
+    def half_spoke_angle(self) -> float:
+        """π/n: the stance spoke's angle from the normal at each impact."""
+        return math.pi / self.spokes
+
+    def as_array(self) -> np.ndarray:
+        return self._array
+
+
+@dataclass(frozen=True)
+class SimplestWalkerParams:
+    """Garcia et al.'s simplest walking model (1998): the compass gait in the limit m/mH → 0 with the leg mass at
+    the foot, in units where leg length = g = 1 (time in units of sqrt(L/g))."""
+
+    slope: float = 0.009
+    _array: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "slope", check_range("slope", self.slope, -math.pi / 4, math.pi / 4))
+        array = np.array([self.slope])
+        array.flags.writeable = False
+        object.__setattr__(self, "_array", array)
+
+    def as_array(self) -> np.ndarray:
+        return self._array

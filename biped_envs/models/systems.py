@@ -1,0 +1,131 @@
+"""The continuous systems the integrator knows, each with its vector field and its guard (event) functions.
+
+A guard is a smooth function of the state that is non-negative while nothing happens; an event is a crossing of
+a guard from ``>= 0`` to ``< 0`` at which ``guard_active`` holds. Numba cannot cache a kernel that receives another
+function as an argument, so the systems are dispatched by an integer id rather than passed around.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from biped_envs.models.compass_gait import (
+    BETA,
+    DTH_ST,
+    TH_ST,
+    TH_SW,
+    U_STANCE_ANKLE,
+    push_off_reactions,
+    push_off_rhs,
+    single_support_reaction,
+    single_support_rhs,
+)
+from biped_envs.models.params import FOOT_HEEL, FOOT_TOE, FRICTION, GRAVITY, HIP_MASS, LEG_MASS, RW_SPOKES
+from biped_envs.models.rimless_wheel import rimless_wheel_rhs
+from biped_envs.models.simplest_walker import simplest_walker_rhs
+
+SINGLE_SUPPORT = 0
+PUSH_OFF = 1
+SIMPLEST_WALKER = 2
+RIMLESS_WHEEL = 3
+
+MAX_GUARDS = 8
+
+# Guards of single support.
+HEEL_STRIKE = 0  # the swing foot lands ahead of the stance foot
+BACK_LANDING = 1  # the swing foot lands behind it while the walker rolls back
+HIP_GROUND = 2
+LIFT_OFF = 3  # the stance foot's normal force vanishes
+SLIP = 4  # the stance foot's reaction leaves the friction cone
+ZMP_TOE = 5  # the centre of pressure would pass the toe
+ZMP_HEEL = 6  # ... or the heel
+N_SINGLE_GUARDS = 7
+
+# Guards of the four-bar double support (rear foot on its toe).
+TOE_OFF = 0  # the rear toe's normal force vanishes: the rear leg starts to swing
+HEEL_DOWN = 1  # the rear heel comes back to the ground: the walker stands on two flat feet
+FRONT_LIFT_OFF = 2
+FRONT_SLIP = 3
+TOE_SLIP = 4
+FRONT_ZMP_TOE = 5
+FRONT_ZMP_HEEL = 6
+N_PUSH_OFF_GUARDS = 7
+
+# The toe's friction is judged only while it carries a real load: as it unloads at toe-off the normal force goes
+# to zero before the tangential one does, and that instant of sliding is not a fall.
+TOE_SLIP_MIN_LOAD = 0.05  # fraction of the walker's weight
+
+
+@njit(cache=True)
+def n_guards(system):
+    if system == SINGLE_SUPPORT:
+        return N_SINGLE_GUARDS
+    if system == PUSH_OFF:
+        return N_PUSH_OFF_GUARDS
+    return 2
+
+
+@njit(cache=True)
+def rhs(system, x, u, p, dx):
+    if system == SINGLE_SUPPORT:
+        single_support_rhs(x, u, p, dx)
+    elif system == PUSH_OFF:
+        push_off_rhs(x, u, p, dx)
+    elif system == SIMPLEST_WALKER:
+        simplest_walker_rhs(x, p, dx)
+    else:
+        rimless_wheel_rhs(x, p, dx)
+
+
+@njit(cache=True)
+def _contact_guards(fx, fy, ankle_torque, p, g, offset):
+    g[offset] = fy
+    g[offset + 1] = p[FRICTION] * fy - abs(fx)
+    g[offset + 2] = p[FOOT_TOE] * fy + ankle_torque
+    g[offset + 3] = p[FOOT_HEEL] * fy - ankle_torque
+
+
+@njit(cache=True)
+def guards(system, x, u, p, g):
+    """Fill ``g`` with the guard values of ``system`` at state ``x`` under inputs ``u``."""
+    th1, th2 = x[TH_ST], x[TH_SW]
+    if system == SINGLE_SUPPORT:
+        g[HEEL_STRIKE] = -(th1 + th2)
+        g[BACK_LANDING] = th1 + th2
+        g[HIP_GROUND] = math.cos(th1)
+        fx, fy = single_support_reaction(x, u, p)
+        _contact_guards(fx, fy, u[U_STANCE_ANKLE], p, g, LIFT_OFF)
+    elif system == PUSH_OFF:
+        ffx, ffy, tx, ty = push_off_reactions(x, u, p)
+        g[TOE_OFF] = ty
+        g[HEEL_DOWN] = x[BETA]
+        g[FRONT_LIFT_OFF] = ffy
+        g[FRONT_SLIP] = p[FRICTION] * ffy - abs(ffx)
+        g[TOE_SLIP] = p[FRICTION] * ty - abs(tx)
+        g[FRONT_ZMP_TOE] = p[FOOT_TOE] * ffy + u[U_STANCE_ANKLE]
+        g[FRONT_ZMP_HEEL] = p[FOOT_HEEL] * ffy - u[U_STANCE_ANKLE]
+    elif system == SIMPLEST_WALKER:
+        g[0] = -(th1 + th2)
+        g[1] = math.cos(th1)
+    else:
+        half = math.pi / p[RW_SPOKES]
+        g[0] = half - th1
+        g[1] = th1 + half
+
+
+@njit(cache=True)
+def guard_active(system, index, x, u, p):
+    """Whether a crossing of guard ``index`` at state ``x`` is an event (rather than, say, foot scuffing)."""
+    if system == SINGLE_SUPPORT or system == SIMPLEST_WALKER:
+        if index == HEEL_STRIKE:
+            # Past mid-stance the swing foot is ahead; earlier crossings are the scuffing the thesis ignores.
+            return x[TH_ST] > 0.0
+        if system == SINGLE_SUPPORT and index == BACK_LANDING:
+            return x[TH_ST] < 0.0 and x[DTH_ST] < 0.0
+        return True
+    if system == PUSH_OFF and index == TOE_SLIP:
+        _, _, _, ty = push_off_reactions(x, u, p)
+        return ty > TOE_SLIP_MIN_LOAD * (p[HIP_MASS] + 2.0 * p[LEG_MASS]) * p[GRAVITY]
+    return True

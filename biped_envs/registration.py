@@ -1,0 +1,25 @@
+"""Registers every environment of the suite under the ``biped_envs`` namespace (called on import)."""
+
+from __future__ import annotations
+
+from gymnasium.envs.registration import register, registry
+
+ANALYTIC_TASKS = {
+    "Passive": 1000,
+    "Walk": 1000,
+    "Start": 1000,
+    "Recover": 2000,
+}
+
+
+def register_envs() -> None:
+    for task, max_steps in ANALYTIC_TASKS.items():
+        env_id = f"biped_envs/CompassGait{task}-v0"
+        if env_id in registry:
+            continue
+        register(
+            id=env_id,
+            entry_point="biped_envs.envs.compass_gait:CompassGaitEnv",
+            kwargs={"task": task},
+            max_episode_steps=max_steps,
+        )

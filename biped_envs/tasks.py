@@ -1,0 +1,258 @@
+"""What a task is, independent of the walker: how episodes start, what disturbs them, reward, and success.
+
+Four tasks, shared by the analytic and the MuJoCo walkers:
+
+| task | ground | start | disturbances | success |
+| --- | --- | --- | --- | --- |
+| ``Passive`` | 3° slope | the thesis' passive initial condition (ch. 3.5) + noise | none | no fall, ≥ ``min_steps`` steps, still walking |
+| ``Walk`` | level | a walking post-impact state (the virtual-slope gait of ch. 4.2.1) + noise | none | same, and mean speed ≥ half the target |
+| ``Start`` | level | standing still on both feet, random stance width | none | no fall, ≥ ``min_steps`` steps, still walking |
+| ``Recover`` | level | as ``Walk`` | horizontal pushes on the hip, occasional full stops | no fall, ≥ ``min_steps`` steps, still walking |
+
+"Still walking" means the walker is not standing at rest when the episode ends. A full stop (``Recover``) brings the
+walker to rest on both feet at a heel strike, the situation ``Start`` begins from, so the policy must restart it.
+
+Reward terms (each reported in ``info`` as ``reward_<term>``):
+- ``forward`` (``Passive``): ``forward_reward_weight · Δx / dt``, the hip's mean speed over the control step;
+- ``speed`` (the level-ground tasks): ``speed_reward_weight · exp(−((Δx/dt − v*) / v*)²)``, v* = ``target_speed``;
+- ``alive``: ``healthy_reward`` per control step while not fallen;
+- ``energy``: ``−energy_cost_weight · ΔW⁺ / (m_total g L)``, the positive actuator work of the step, made
+  dimensionless (its sum over an episode is a cost of transport times the distance in leg lengths);
+- ``ctrl``: ``−ctrl_cost_weight · ‖a‖²`` on the normalised action.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from biped_envs.models.params import check_range
+
+# Thesis ch. 3.5: the passive walker's initial condition (θ_st, θ_sw, θ̇_st, θ̇_sw) on a 3° slope.
+THESIS_PASSIVE_STATE = (-0.2720, 0.2720, 1.09, 0.30)
+# Thesis ch. 4.2.1: the virtual-slope (4°) walker's initial condition on level ground.
+THESIS_VIRTUAL_SLOPE_STATE = (-0.2989, 0.2989, 1.1413, 0.2167)
+
+
+@dataclass(frozen=True)
+class Start:
+    """How an episode begins: a single-support post-impact ``gait_state``, or standing at rest (``rest_half_angle``,
+    the angle of each leg from the normal, feet flat)."""
+
+    gait_state: np.ndarray | None = None
+    rest_half_angle: float | None = None
+
+
+@dataclass
+class StepOutcome:
+    """What the walker did in one control step, as the task needs it."""
+
+    dx: float  # hip travel along the ground during the step (m)
+    dt: float
+    positive_work: float  # actuator positive work during the step (J)
+    action: np.ndarray
+    fallen: bool
+
+
+@dataclass
+class EpisodeSummary:
+    fallen: bool
+    steps_taken: int
+    at_rest: bool
+    distance: float
+    duration: float
+
+
+@dataclass
+class Task:
+    """Base task. Subclasses set the reset distribution, disturbances and reward; the constructor validates."""
+
+    name: str = "task"
+    default_slope: float = 0.0
+    min_steps: int = 5
+    healthy_reward: float = 1.0
+    ctrl_cost_weight: float = 1e-3
+    energy_cost_weight: float = 1.0
+    reset_noise_scale: float = 0.01
+    weight_length: float = field(default=1.0, repr=False)  # m_total · g · L, set by the env (J)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.min_steps, bool) or int(self.min_steps) != self.min_steps or self.min_steps < 0:
+            raise ValueError(f"min_steps must be an integer >= 0, got {self.min_steps!r}")
+        self.healthy_reward = check_range("healthy_reward", self.healthy_reward, -1e3, 1e3)
+        self.ctrl_cost_weight = check_range("ctrl_cost_weight", self.ctrl_cost_weight, 0.0, 1e3)
+        self.energy_cost_weight = check_range("energy_cost_weight", self.energy_cost_weight, 0.0, 1e3)
+        self.reset_noise_scale = check_range("reset_noise_scale", self.reset_noise_scale, 0.0, 0.2)
+
+    # --- episode start -------------------------------------------------------------------------------------
+    def sample_start(self, rng: np.random.Generator) -> Start:
+        raise NotImplementedError
+
+    def _noisy_gait(self, state, rng: np.random.Generator) -> Start:
+        """A post-impact state with uniform noise, kept symmetric (θ_sw = −θ_st) so both feet are on the ground."""
+        th, _, dth_st, dth_sw = state
+        noise = rng.uniform(-self.reset_noise_scale, self.reset_noise_scale, size=3)
+        th = th + noise[0]
+        return Start(gait_state=np.array([th, -th, dth_st + noise[1], dth_sw + noise[2]]))
+
+    # --- disturbances --------------------------------------------------------------------------------------
+    def reset_disturbances(self, rng: np.random.Generator) -> None:
+        """Called at every reset."""
+
+    def push_force(self, time: float, rng: np.random.Generator) -> float:
+        """Horizontal force on the hip (N) during the control step that starts at ``time``."""
+        return 0.0
+
+    def stop_at_heel_strike(self, rng: np.random.Generator) -> bool:
+        """Whether to bring the walker to rest at this heel strike (a full stop)."""
+        return False
+
+    # --- reward and success --------------------------------------------------------------------------------
+    def progress_terms(self, outcome: StepOutcome) -> dict[str, float]:
+        raise NotImplementedError
+
+    def reward_terms(self, outcome: StepOutcome) -> dict[str, float]:
+        terms = self.progress_terms(outcome)
+        terms["alive"] = 0.0 if outcome.fallen else self.healthy_reward
+        terms["energy"] = -self.energy_cost_weight * outcome.positive_work / self.weight_length
+        terms["ctrl"] = -self.ctrl_cost_weight * float(np.sum(np.square(outcome.action)))
+        return terms
+
+    def is_success(self, summary: EpisodeSummary) -> bool:
+        return (not summary.fallen) and summary.steps_taken >= self.min_steps and not summary.at_rest
+
+
+@dataclass
+class PassiveTask(Task):
+    """Walking down a slope; a zero action is exactly the passive walker."""
+
+    name: str = "Passive"
+    default_slope: float = math.radians(3.0)
+    forward_reward_weight: float = 1.0
+    reset_noise_scale: float = 0.005
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self.forward_reward_weight = check_range("forward_reward_weight", self.forward_reward_weight, 0.0, 1e3)
+
+    def sample_start(self, rng: np.random.Generator) -> Start:
+        return self._noisy_gait(THESIS_PASSIVE_STATE, rng)
+
+    def progress_terms(self, outcome: StepOutcome) -> dict[str, float]:
+        return {"forward": self.forward_reward_weight * outcome.dx / outcome.dt}
+
+
+@dataclass
+class LevelGroundTask(Task):
+    """Shared by the level-ground tasks: a speed-tracking reward."""
+
+    target_speed: float = 0.5
+    speed_reward_weight: float = 1.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self.target_speed = check_range("target_speed", self.target_speed, 0.0, 10.0, low_open=True)
+        self.speed_reward_weight = check_range("speed_reward_weight", self.speed_reward_weight, 0.0, 1e3)
+
+    def progress_terms(self, outcome: StepOutcome) -> dict[str, float]:
+        error = (outcome.dx / outcome.dt - self.target_speed) / self.target_speed
+        return {"speed": self.speed_reward_weight * math.exp(-error * error)}
+
+
+@dataclass
+class WalkTask(LevelGroundTask):
+    """Level ground, actuated hip and ankles: walk at ``target_speed`` with little energy."""
+
+    name: str = "Walk"
+
+    def sample_start(self, rng: np.random.Generator) -> Start:
+        return self._noisy_gait(THESIS_VIRTUAL_SLOPE_STATE, rng)
+
+    def is_success(self, summary: EpisodeSummary) -> bool:
+        mean_speed = summary.distance / summary.duration if summary.duration > 0 else 0.0
+        return super().is_success(summary) and mean_speed >= 0.5 * self.target_speed
+
+
+@dataclass
+class StartTask(LevelGroundTask):
+    """Standing still on both feet (zero kinetic energy, random stance width): start and keep walking."""
+
+    name: str = "Start"
+    min_steps: int = 4
+    stance_half_angle_range: tuple[float, float] = (0.15, 0.30)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        low, high = self.stance_half_angle_range
+        low = check_range("stance_half_angle_range[0]", low, 0.02, 0.6)
+        high = check_range("stance_half_angle_range[1]", high, low, 0.6)
+        self.stance_half_angle_range = (low, high)
+
+    def sample_start(self, rng: np.random.Generator) -> Start:
+        return Start(rest_half_angle=float(rng.uniform(*self.stance_half_angle_range)))
+
+
+@dataclass
+class RecoverTask(LevelGroundTask):
+    """Walking under random horizontal pushes on the hip and occasional full stops: keep (or restart) walking.
+
+    Pushes arrive at exponentially distributed intervals (mean ``push_interval`` s, none in the first
+    ``push_interval`` s), each a constant horizontal force of magnitude uniform in ``push_force_range`` (N), forward
+    or backward with equal probability, held for ``push_duration`` s. Each heel strike is a full stop with
+    probability ``stop_probability``.
+    """
+
+    name: str = "Recover"
+    push_force_range: tuple[float, float] = (20.0, 60.0)
+    push_duration: float = 0.1
+    push_interval: float = 3.0
+    stop_probability: float = 0.05
+    _next_push: float = field(default=math.inf, init=False, repr=False)
+    _push_end: float = field(default=-math.inf, init=False, repr=False)
+    _push: float = field(default=0.0, init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        low, high = self.push_force_range
+        low = check_range("push_force_range[0]", low, 0.0, 1e4)
+        high = check_range("push_force_range[1]", high, low, 1e4)
+        self.push_force_range = (low, high)
+        self.push_duration = check_range("push_duration", self.push_duration, 0.0, 10.0, low_open=True)
+        self.push_interval = check_range("push_interval", self.push_interval, 0.0, 1e4, low_open=True)
+        self.stop_probability = check_range("stop_probability", self.stop_probability, 0.0, 1.0)
+
+    def sample_start(self, rng: np.random.Generator) -> Start:
+        return self._noisy_gait(THESIS_VIRTUAL_SLOPE_STATE, rng)
+
+    def reset_disturbances(self, rng: np.random.Generator) -> None:
+        self._next_push = self.push_interval + rng.exponential(self.push_interval)
+        self._push_end = -math.inf
+        self._push = 0.0
+
+    def push_force(self, time: float, rng: np.random.Generator) -> float:
+        if time >= self._next_push:
+            sign = 1.0 if rng.random() < 0.5 else -1.0
+            self._push = sign * rng.uniform(*self.push_force_range)
+            self._push_end = time + self.push_duration
+            self._next_push = self._push_end + rng.exponential(self.push_interval)
+        return self._push if time < self._push_end - 1e-12 else 0.0
+
+    def stop_at_heel_strike(self, rng: np.random.Generator) -> bool:
+        return self.stop_probability > 0.0 and rng.random() < self.stop_probability
+
+
+TASKS: dict[str, type[Task]] = {
+    "Passive": PassiveTask,
+    "Walk": WalkTask,
+    "Start": StartTask,
+    "Recover": RecoverTask,
+}
+
+
+def make_task(name: str, **kwargs) -> Task:
+    """Build a task by name, passing its keyword arguments (validated)."""
+    if name not in TASKS:
+        raise ValueError(f"task must be one of {sorted(TASKS)}, got {name!r}")
+    return TASKS[name](**kwargs)
