@@ -14,7 +14,8 @@ walker to rest on both feet at a heel strike, the situation ``Start`` begins fro
 
 Reward terms (each reported in ``info`` as ``reward_<term>``):
 - ``forward`` (``Passive``): ``forward_reward_weight · Δx / dt``, the hip's mean speed over the control step;
-- ``speed`` (the level-ground tasks): ``speed_reward_weight · exp(−((Δx/dt − v*) / v*)²)``, v* = ``target_speed``;
+- ``speed`` (the level-ground tasks): ``speed_reward_weight · max(−1, 1 − |Δx/dt − v*| / v*)``, v* =
+  ``target_speed``: 1 at the target speed, 0 standing still or at twice the target;
 - ``alive``: ``healthy_reward`` per control step while not fallen;
 - ``energy``: ``−energy_cost_weight · ΔW⁺ / (m_total g L)``, the positive actuator work of the step, made
   dimensionless (its sum over an episode is a cost of transport times the distance in leg lengths);
@@ -150,6 +151,7 @@ class LevelGroundTask(Task):
 
     target_speed: float = 0.5
     speed_reward_weight: float = 1.0
+    healthy_reward: float = 0.2  # small: standing still must not pay
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -157,8 +159,8 @@ class LevelGroundTask(Task):
         self.speed_reward_weight = check_range("speed_reward_weight", self.speed_reward_weight, 0.0, 1e3)
 
     def progress_terms(self, outcome: StepOutcome) -> dict[str, float]:
-        error = (outcome.dx / outcome.dt - self.target_speed) / self.target_speed
-        return {"speed": self.speed_reward_weight * math.exp(-error * error)}
+        error = abs(outcome.dx / outcome.dt - self.target_speed) / self.target_speed
+        return {"speed": self.speed_reward_weight * max(-1.0, 1.0 - error)}
 
 
 @dataclass

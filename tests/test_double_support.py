@@ -1,0 +1,195 @@
+"""Standing on two feet and the four-bar push-off (thesis ch. 5.1.4 and 6): statics, constraint, energy, events."""
+
+import math
+
+import numpy as np
+import pytest
+
+from biped_envs.models import walker as wk
+from biped_envs.models.compass_gait import (
+    BETA,
+    DBETA,
+    N_INPUT,
+    N_STATE,
+    TH_ST,
+    TH_SW,
+    TOE_X,
+    U_HIP,
+    U_TRAILING_ANKLE,
+    WORK,
+    kinetic_energy,
+    potential_energy,
+    push_off_reactions,
+    push_off_solve,
+    rest_reactions,
+)
+from biped_envs.models.integrator import rk8_step
+from biped_envs.models.params import FOOT_TOE, CompassGaitParams
+from biped_envs.models.systems import PUSH_OFF
+
+PARAMS = CompassGaitParams()
+P = PARAMS.as_array()
+
+
+def standing(alpha, rear_torque=0.0):
+    x = np.zeros(N_STATE)
+    x[TH_ST], x[TH_SW] = -alpha, alpha
+    u = np.zeros(N_INPUT)
+    u[U_TRAILING_ANKLE] = rear_torque
+    return x, u
+
+
+def push_off_threshold(alpha):
+    """Rear ankle torque that puts the rear centre of pressure exactly at the toe (the four-bar's onset)."""
+    def toe_margin(torque):
+        x, u = standing(alpha, torque)
+        return -torque - P[FOOT_TOE] * rest_reactions(x, u, P)[3]
+
+    # The statics are linear in the torque.
+    m0, m1 = toe_margin(0.0), toe_margin(1.0)
+    return -m0 / (m1 - m0)
+
+
+@pytest.mark.parametrize("alpha", [0.1, 0.2, 0.3])
+def test_symmetric_stance_reactions_match_the_static_balance(alpha):
+    """Thesis ch. 5.1.4 with its missing tan α restored: R_y = m g + M g / 2, R_x = tan α (m g a / L + M g / 2)."""
+    m, mh, g, a, L = PARAMS.leg_mass, PARAMS.hip_mass, PARAMS.gravity, PARAMS.leg_com, PARAMS.leg_length
+    ffx, ffy, rfx, rfy = rest_reactions(*standing(alpha), P)
+    assert ffy == pytest.approx(m * g + mh * g / 2, rel=1e-12)
+    assert rfy == pytest.approx(m * g + mh * g / 2, rel=1e-12)
+    assert rfx == pytest.approx(math.tan(alpha) * (m * g * a / L + mh * g / 2), rel=1e-12)
+    assert ffx == pytest.approx(-rfx, rel=1e-12)
+
+
+def test_four_bar_at_its_onset_reproduces_the_statics():
+    """At the threshold torque the four-bar at rest has zero acceleration and the same two ground reactions."""
+    alpha = 0.2
+    torque = push_off_threshold(alpha)
+    x, u = standing(alpha, torque)
+    x[TOE_X] = PARAMS.leg_length * (math.sin(-alpha) - math.sin(alpha)) + PARAMS.toe_length
+    accelerations = push_off_solve(x, u, P)[:3]
+    assert np.allclose(accelerations, 0.0, atol=1e-10)
+    assert np.allclose(push_off_reactions(x, u, P), rest_reactions(x, u, P), atol=1e-9)
+
+
+def loop_closure_error(x):
+    L, lt = PARAMS.leg_length, PARAMS.toe_length
+    ex = L * math.sin(x[TH_ST]) - L * math.sin(x[TH_SW]) - (x[TOE_X] - lt * math.cos(x[BETA]))
+    ey = L * math.cos(x[TH_ST]) - L * math.cos(x[TH_SW]) - lt * math.sin(x[BETA])
+    return math.hypot(ex, ey)
+
+
+def start_push_off(alpha, torque):
+    x, u = standing(alpha, torque)
+    x[TOE_X] = PARAMS.leg_length * (math.sin(-alpha) - math.sin(alpha)) + PARAMS.toe_length
+    return x, u
+
+
+def test_loop_closure_drifts_less_than_a_micrometre_over_two_seconds():
+    """A PD rear-ankle torque raises the heel to β = 0.1 rad and holds it while the walker sways for 2 s."""
+    alpha = 0.2
+    hold = push_off_threshold(alpha)
+    x, u = start_push_off(alpha, hold)
+    out = np.empty_like(x)
+    worst, betas = 0.0, []
+    for _ in range(200):
+        u[U_TRAILING_ANKLE] = hold - 400.0 * (0.1 - x[BETA]) + 40.0 * x[DBETA]
+        rk8_step(PUSH_OFF, x, u, P, 0.01, out)
+        x[:] = out
+        worst = max(worst, loop_closure_error(x))
+        betas.append(x[BETA])
+    assert max(betas) > 0.08  # it really moved
+    assert worst <= 1e-6
+
+
+def test_push_off_work_equals_the_change_of_mechanical_energy():
+    """Constraint forces do no work: ΔT + ΔV equals the rear ankle's work (positive throughout a push-off)."""
+    alpha = 0.2
+    x, u = start_push_off(alpha, 1.2 * push_off_threshold(alpha))
+    out = np.empty_like(x)
+
+    def energy(state):
+        return (kinetic_energy(state[TH_ST], state[TH_SW], state[3], state[4], P)
+                + potential_energy(state[TH_ST], state[TH_SW], P))
+
+    start = energy(x)
+    for _ in range(30):
+        rk8_step(PUSH_OFF, x, u, P, 0.01, out)
+        x[:] = out
+    assert x[WORK] > 1.0
+    assert energy(x) - start == pytest.approx(x[WORK], rel=1e-7)
+
+
+def walker_at_rest(alpha):
+    s = wk.new_walker_state()
+    s[TH_ST], s[TH_SW] = -alpha, alpha
+    s[wk.MODE] = wk.REST
+    return s
+
+
+def test_rest_is_kept_under_zero_torque():
+    s = walker_at_rest(0.2)
+    wk.walker_step(s, np.zeros(N_INPUT), P, 0.01, 0.01)
+    assert s[wk.MODE] == wk.REST
+
+
+def test_push_off_beyond_the_threshold_raises_the_rear_heel():
+    s = walker_at_rest(0.2)
+    _, u = standing(0.2, 1.1 * push_off_threshold(0.2))
+    wk.walker_step(s, u, P, 0.01, 0.01)
+    assert s[wk.MODE] == wk.PUSH_OFF
+    assert s[BETA] > 0.0
+
+
+def test_push_off_just_below_the_threshold_keeps_the_heel_down():
+    s = walker_at_rest(0.2)
+    _, u = standing(0.2, 0.99 * push_off_threshold(0.2))
+    wk.walker_step(s, u, P, 0.01, 0.01)
+    assert s[wk.MODE] == wk.REST
+
+
+def test_a_hip_torque_on_two_flat_feet_only_squeezes_the_legs():
+    """Both feet pinned make a rigid triangle: a hip torque changes the horizontal reactions, not the loads."""
+    x, u = standing(0.2)
+    loads = rest_reactions(x, u, P)
+    u[U_HIP] = -40.0
+    squeezed = rest_reactions(x, u, P)
+    assert squeezed[1] == pytest.approx(loads[1]) and squeezed[3] == pytest.approx(loads[3])
+    assert squeezed[2] < loads[2] - 10.0
+
+
+def test_dorsiflexing_the_rear_ankle_lifts_the_toe_and_the_rear_leg_swings():
+    """A positive trailing-ankle torque pulls the toe up: its normal force is negative at once, so it lifts."""
+    s = walker_at_rest(0.2)
+    _, u = standing(0.2, 1.1 * push_off_threshold(0.2))
+    for _ in range(20):
+        wk.walker_step(s, u, P, 0.01, 0.01)
+    assert s[wk.MODE] == wk.PUSH_OFF
+    u[U_TRAILING_ANKLE] = 2.0
+    assert push_off_reactions(s, u, P)[3] < 0.0
+    wk.walker_step(s, u, P, 0.01, 0.01)
+    assert s[wk.MODE] == wk.SINGLE
+
+
+def test_hip_torque_early_in_push_off_slips_the_unloaded_front_foot():
+    """The thesis' finding for its model B (ch. 6.2): bringing the rear leg forward slips the front foot, which
+    the push-off has unloaded onto the rear toe."""
+    s = walker_at_rest(0.2)
+    _, u = standing(0.2, 1.1 * push_off_threshold(0.2))
+    wk.walker_step(s, u, P, 0.01, 0.01)
+    ffx, ffy, _, _ = push_off_reactions(s, u, P)
+    assert ffy < 0.2 * PARAMS.total_mass * PARAMS.gravity
+    u[U_HIP] = -40.0
+    wk.walker_step(s, u, P, 0.01, 0.01)
+    assert wk.FALL_REASONS[int(s[wk.FALL_REASON])] == "slip"
+
+
+def test_walker_falling_back_lands_on_its_rear_foot_and_stops():
+    s = wk.new_walker_state()
+    s[[TH_ST, TH_SW, 3, 4]] = [-0.25, 0.25, 0.3, 0.5]  # too slow to vault the stance leg
+    for _ in range(300):
+        wk.walker_step(s, np.zeros(N_INPUT), P, 0.01, 0.01)
+        if s[wk.MODE] != wk.SINGLE:
+            break
+    assert s[wk.MODE] == wk.REST
+    assert s[TH_SW] == pytest.approx(-s[TH_ST], abs=1e-9)  # both feet on the ground
