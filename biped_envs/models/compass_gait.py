@@ -67,13 +67,13 @@ U_PUSH_Y = 4
 N_INPUT = 5
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _gravity_vector(p):
     g = p[GRAVITY]
     return g * math.sin(p[SLOPE]), -g * math.cos(p[SLOPE])
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def leg_dynamics(th1, th2, dth1, dth2, p):
     """Mass matrix entries, and the bias vector c + G, of the two-leg system (module docstring)."""
     mh, m, L, a = p[HIP_MASS], p[LEG_MASS], p[LEG_LENGTH], p[LEG_COM]
@@ -90,7 +90,7 @@ def leg_dynamics(th1, th2, dth1, dth2, p):
     return m11, m12, m22, bias1, bias2
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def single_support_accel(x, u, p):
     """Leg angular accelerations in single support under the inputs ``u``."""
     th1, th2, dth1, dth2 = x[TH_ST], x[TH_SW], x[DTH_ST], x[DTH_SW]
@@ -103,7 +103,7 @@ def single_support_accel(x, u, p):
     return (m22 * q1 - m12 * q2) / det, (m11 * q2 - m12 * q1) / det
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def mass_accelerations(th1, th2, dth1, dth2, ddth1, ddth2, p):
     """Σ m_i a_i of the three point masses (slope frame), the total rate of change of linear momentum."""
     mh, m, L, a = p[HIP_MASS], p[LEG_MASS], p[LEG_LENGTH], p[LEG_COM]
@@ -119,7 +119,7 @@ def mass_accelerations(th1, th2, dth1, dth2, ddth1, ddth2, p):
     return fx, fy
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def single_support_reaction(x, u, p):
     """Ground reaction on the stance foot ``(F_x, F_y)`` in single support (Newton: Σ m a = F + F_push + m g)."""
     dd1, dd2 = single_support_accel(x, u, p)
@@ -129,7 +129,7 @@ def single_support_reaction(x, u, p):
     return fx - mtot * gx - u[U_PUSH_X], fy - mtot * gy - u[U_PUSH_Y]
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def single_support_rhs(x, u, p, dx):
     dd1, dd2 = single_support_accel(x, u, p)
     dx[:] = 0.0

@@ -58,7 +58,7 @@ N_PUSH_OFF_GUARDS = 7
 TOE_SLIP_MIN_LOAD = 0.05  # fraction of the walker's weight
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def n_guards(system):
     if system == SINGLE_SUPPORT:
         return N_SINGLE_GUARDS
@@ -67,7 +67,7 @@ def n_guards(system):
     return 2
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def rhs(system, x, u, p, dx):
     if system == SINGLE_SUPPORT:
         single_support_rhs(x, u, p, dx)
@@ -79,7 +79,7 @@ def rhs(system, x, u, p, dx):
         rimless_wheel_rhs(x, p, dx)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _contact_guards(fx, fy, ankle_torque, p, g, offset):
     g[offset] = fy
     g[offset + 1] = p[FRICTION] * fy - abs(fx)
@@ -87,7 +87,7 @@ def _contact_guards(fx, fy, ankle_torque, p, g, offset):
     g[offset + 3] = p[FOOT_HEEL] * fy - ankle_torque
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def guards(system, x, u, p, g):
     """Fill ``g`` with the guard values of ``system`` at state ``x`` under inputs ``u``."""
     th1, th2 = x[TH_ST], x[TH_SW]
