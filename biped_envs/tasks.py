@@ -183,7 +183,8 @@ class StartTask(LevelGroundTask):
 
     name: str = "Start"
     min_steps: int = 4
-    stance_half_angle_range: tuple[float, float] = (0.15, 0.30)
+    # Narrower than asin(foot_length / 2L) ≈ 0.15 the planar feet would overlap; 0.18 leaves a gap between them.
+    stance_half_angle_range: tuple[float, float] = (0.18, 0.32)
 
     def __post_init__(self) -> None:
         super().__post_init__()

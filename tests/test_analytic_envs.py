@@ -106,7 +106,7 @@ def test_start_task_begins_at_rest_on_both_feet():
     obs, info = env.reset(seed=0)
     assert info["phase"] == "double" and obs[6] == 1.0
     assert obs[2] == 0.0 and obs[3] == 0.0
-    assert obs[1] == -obs[0] and 0.15 <= obs[1] <= 0.30
+    assert obs[1] == -obs[0] and 0.18 <= obs[1] <= 0.32
     _, _, terminated, _, info = env.step(np.zeros(3, dtype=np.float32))
     assert not terminated and info["x_velocity"] == 0.0
 

@@ -1,0 +1,118 @@
+"""What a rule may know of the walker: the model's kernels evaluated at the state read from the observation.
+
+The rules are built from the env, so they know its parameters (as the thesis' rules assume a known model); at run
+time they see only the observation. From the observation's angles, rates and phase flags this module rebuilds the
+kernel state — the rear toe's position follows from the rear foot pitch — and asks the model for the centre of mass
+and the ground reactions a candidate torque would produce, so that a rule can keep its contacts inside their
+friction cones and its centre of pressure inside its feet.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from biped_envs.models.compass_gait import (
+    BETA,
+    DBETA,
+    DTH_ST,
+    DTH_SW,
+    N_INPUT,
+    N_STATE,
+    TH_ST,
+    TH_SW,
+    TOE_X,
+    U_HIP,
+    U_STANCE_ANKLE,
+    U_TRAILING_ANKLE,
+    centre_of_mass_x,
+    kinetic_energy,
+    potential_energy,
+    push_off_reactions,
+    rest_reactions,
+    single_support_reaction,
+)
+from biped_envs.models.params import CompassGaitParams
+from biped_envs.models.systems import TOE_SLIP_MIN_LOAD
+from rule_baselines.base import (
+    OBS_BETA,
+    OBS_DBETA,
+    OBS_DOUBLE,
+    OBS_DTH_ST,
+    OBS_DTH_SW,
+    OBS_HEEL_RAISED,
+    OBS_TH_ST,
+    OBS_TH_SW,
+)
+
+SINGLE, PUSH_OFF, REST = "single", "push_off", "rest"
+
+
+class ModelView:
+    """The walker model seen through one observation."""
+
+    def __init__(self, params: CompassGaitParams) -> None:
+        self.params = params
+        self._p = params.as_array()
+        self._x = np.zeros(N_STATE)
+        self._u = np.zeros(N_INPUT)
+
+    def load(self, obs: np.ndarray) -> str:
+        """Rebuild the kernel state from ``obs``; returns the phase."""
+        x, p = self._x, self.params
+        x[:] = 0.0
+        x[TH_ST], x[TH_SW] = obs[OBS_TH_ST], obs[OBS_TH_SW]
+        x[DTH_ST], x[DTH_SW] = obs[OBS_DTH_ST], obs[OBS_DTH_SW]
+        x[BETA], x[DBETA] = obs[OBS_BETA], obs[OBS_DBETA]
+        rear_ankle_x = p.leg_length * (math.sin(x[TH_ST]) - math.sin(x[TH_SW]))
+        x[TOE_X] = rear_ankle_x + p.toe_length * math.cos(x[BETA])
+        if obs[OBS_HEEL_RAISED] > 0.5:
+            return PUSH_OFF
+        return REST if obs[OBS_DOUBLE] > 0.5 else SINGLE
+
+    def _inputs(self, hip: float, stance_ankle: float, trailing_ankle: float) -> np.ndarray:
+        self._u[:] = 0.0
+        self._u[U_HIP], self._u[U_STANCE_ANKLE], self._u[U_TRAILING_ANKLE] = hip, stance_ankle, trailing_ankle
+        return self._u
+
+    def centre_of_mass_x(self) -> float:
+        """Centre of mass along the ground, relative to the stance (front) ankle."""
+        return centre_of_mass_x(self._x[TH_ST], self._x[TH_SW], self._p)
+
+    def energy(self) -> float:
+        x = self._x
+        return (kinetic_energy(x[TH_ST], x[TH_SW], x[DTH_ST], x[DTH_SW], self._p)
+                + potential_energy(x[TH_ST], x[TH_SW], self._p))
+
+    def vault_energy(self) -> float:
+        """Mechanical energy the walker needs to carry its hip over the stance foot (stance leg vertical, swing leg
+        where it is now)."""
+        return potential_energy(0.0, self._x[TH_SW], self._p)
+
+    def single_support_reaction(self, hip: float, stance_ankle: float) -> tuple[float, float]:
+        return single_support_reaction(self._x, self._inputs(hip, stance_ankle, 0.0), self._p)
+
+    def push_off_reactions(self, hip: float, stance_ankle: float, trailing_ankle: float):
+        return push_off_reactions(self._x, self._inputs(hip, stance_ankle, trailing_ankle), self._p)
+
+    def rest_reactions(self, hip: float, stance_ankle: float, trailing_ankle: float):
+        return rest_reactions(self._x, self._inputs(hip, stance_ankle, trailing_ankle), self._p)
+
+    def push_off_onset_torque(self) -> float:
+        """Trailing-ankle torque that brings the rear centre of pressure to the toe when standing (negative)."""
+        toe = self.params.toe_length
+
+        def margin(torque: float) -> float:
+            return -torque - toe * self.rest_reactions(0.0, 0.0, torque)[3]
+
+        m0, m1 = margin(0.0), margin(1.0)  # the statics are linear in the torque
+        return -m0 / (m1 - m0)
+
+    def inside_friction_cones(self, reactions, margin: float = 0.9) -> bool:
+        """Every loaded contact of ``(F_front_x, F_front_y, F_rear_x, F_rear_y)`` inside ``margin`` × its cone."""
+        mu = margin * self.params.friction
+        ffx, ffy, rfx, rfy = reactions
+        # As in the model's slip guard, an unloading toe is not judged (biped_envs.models.systems).
+        rear_judged = rfy > TOE_SLIP_MIN_LOAD * self.params.total_mass * self.params.gravity
+        return abs(ffx) <= mu * ffy and (not rear_judged or abs(rfx) <= mu * rfy)

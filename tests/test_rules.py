@@ -1,0 +1,122 @@
+"""Each thesis rule does what it claims on the env it is meant for (rule_baselines)."""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import biped_envs  # noqa: F401
+import rule_baselines
+from biped_envs import analysis
+from biped_envs.models.params import CompassGaitParams
+from biped_envs.tasks import THESIS_VIRTUAL_SLOPE_STATE
+
+
+def run_episode(env, policy, seed, max_steps=None, on_step=None):
+    obs, info = env.reset(seed=seed)
+    for _ in range(max_steps or 10**9):
+        action, _ = policy.predict(obs, deterministic=True)
+        obs, _, terminated, truncated, info = env.step(action)
+        if on_step is not None:
+            on_step(obs, info)
+        if terminated or truncated:
+            break
+    return info
+
+
+def test_virtual_gravity_at_4_degrees_walks_100_steps_with_the_zmp_inside_the_foot():
+    env = gym.make("biped_envs/CompassGaitWalk-v0", max_episode_steps=20000,
+                   init_state=THESIS_VIRTUAL_SLOPE_STATE)
+    policy = rule_baselines.make("virtual_gravity", env, slope=math.radians(4.0))
+    outside = []
+    info = run_episode(env, policy, seed=0, on_step=lambda obs, info: outside.append(not info["zmp_in_support"])
+                       if info["steps_taken"] < 100 else None)
+    assert info["steps_taken"] >= 100 and not info["fallen"]
+    assert not any(outside)
+
+
+def test_virtual_gravity_on_level_ground_follows_the_passive_gait_of_its_slope():
+    """Q(u) = G_0 − G_φ makes the level walker the passive walker of slope φ (up to the 10 ms zero-order hold)."""
+    env = gym.make("biped_envs/CompassGaitWalk-v0")
+    policy = rule_baselines.make("virtual_gravity", env, slope=math.radians(4.0))
+    passive = analysis.find_fixed_point(analysis.compass_gait_stepper(CompassGaitParams(slope=math.radians(4.0))),
+                                        np.array([-0.3, 1.14, 0.22]))
+    level = analysis.find_fixed_point(analysis.env_stepper(env, policy), passive.point, tol=1e-9)
+    assert level.stable
+    assert np.max(np.abs(level.point - passive.point)) < 1e-3
+
+
+def test_virtual_gravity_cost_of_transport_is_the_sine_of_its_slope():
+    """Its actuators supply exactly what the slope would: m g sin φ per metre, so COT = sin φ."""
+    env = gym.make("biped_envs/CompassGaitWalk-v0", init_state=THESIS_VIRTUAL_SLOPE_STATE)
+    policy = rule_baselines.make("virtual_gravity", env, slope=math.radians(4.0))
+    info = run_episode(env, policy, seed=0)
+    assert info["cot"] == pytest.approx(math.sin(math.radians(4.0)), rel=0.03)
+
+
+def test_passive_rule_is_the_zero_action():
+    env = gym.make("biped_envs/CompassGaitPassive-v0")
+    policy = rule_baselines.make("passive", env)
+    obs, _ = env.reset(seed=0)
+    action, state = policy.predict(obs)
+    assert np.array_equal(action, np.zeros(3)) and state is None
+    assert run_episode(env, policy, seed=0)["is_success"]
+
+
+def test_ankle_push_off_brings_the_centre_of_mass_past_the_front_ankle_without_slipping():
+    env = gym.make("biped_envs/CompassGaitStart-v0")
+    policy = rule_baselines.make("ankle_push_off", env)
+    for seed in range(5):
+        obs, info = env.reset(seed=seed)
+        while info["phase"] == "double":
+            action, _ = policy.predict(obs)
+            obs, _, terminated, _, info = env.step(action)
+            assert not terminated, info["fall_reason"]
+        # The toe may unload just before the centre of mass is over the front ankle: the walker must then be
+        # falling forward over it, not back.
+        assert obs[0] >= 0.0 and obs[2] > 0.0
+        policy.view.load(obs)
+        while policy.view.centre_of_mass_x() < 0.0:
+            obs, _, terminated, _, info = env.step(policy.predict(obs)[0])
+            assert not terminated and obs[2] > 0.0
+            policy.view.load(obs)
+
+
+@pytest.mark.parametrize("env_id, target", [("biped_envs/CompassGaitStart-v0", 0.9),
+                                            ("biped_envs/CompassGaitWalk-v0", 0.9)])
+def test_thesis_controller_starts_and_walks(env_id, target):
+    env = gym.make(env_id)
+    policy = rule_baselines.make("thesis", env)
+    successes = [run_episode(env, policy, seed)["is_success"] for seed in range(20)]
+    assert np.mean(successes) >= target
+
+
+def test_thesis_controller_restarts_after_a_full_stop():
+    env = gym.make("biped_envs/CompassGaitRecover-v0", stop_probability=1.0, push_force_range=(0.0, 0.0),
+                   max_episode_steps=600)
+    policy = rule_baselines.make("thesis", env)
+    phases = []
+    info = run_episode(env, policy, seed=0, on_step=lambda obs, info: phases.append(info["phase"]))
+    assert not info["fallen"] and info["steps_taken"] >= 3  # each heel strike stops it, each time it restarts
+    assert phases.count("double") > 10
+
+
+def test_predict_accepts_a_batch_of_observations():
+    env = gym.make("biped_envs/CompassGaitWalk-v0")
+    policy = rule_baselines.make("thesis", env)
+    obs, _ = env.reset(seed=0)
+    single, _ = policy.predict(obs)
+    batch, _ = policy.predict(np.stack([obs, obs, obs]))
+    assert batch.shape == (3, 3) and batch.dtype == np.float32
+    assert np.array_equal(batch[1], single) and env.action_space.contains(single)
+
+
+def test_unknown_rule_and_bad_parameters_raise_value_error():
+    env = gym.make("biped_envs/CompassGaitWalk-v0")
+    with pytest.raises(ValueError, match="rule"):
+        rule_baselines.make("moonwalk", env)
+    with pytest.raises(ValueError, match="slope"):
+        rule_baselines.make("virtual_gravity", env, slope=2.0)
+    with pytest.raises(ValueError, match="ankle_stiffness"):
+        rule_baselines.make("spring_damper", env, ankle_stiffness=-1.0)
