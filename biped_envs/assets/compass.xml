@@ -28,11 +28,12 @@ project's leg angles grow, so leg angles are sums of hinge angles with no sign f
   </default>
   <asset>
     <texture name="grid" type="2d" builtin="checker" width="100" height="100" rgb1="0.25 0.3 0.35" rgb2="0.8 0.8 0.8"/>
-    <material name="grid" texture="grid" texrepeat="1 1" texuniform="true" reflectance="0.1"/>
+    <texture name="sky" type="skybox" builtin="gradient" width="100" height="100" rgb1="0.6 0.7 0.8" rgb2="0.1 0.1 0.15"/>
+    <material name="grid" texture="grid" texrepeat="4 4" texuniform="true" reflectance="0.1"/>
   </asset>
   <worldbody>
     <light pos="0 -2 4" dir="0 0.5 -1" directional="true" diffuse="0.8 0.8 0.8"/>
-    <geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="2" condim="3" material="grid"
+    <geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="2" condim="3" material="grid" rgba="1 1 1 1"
           friction="0.8 0.005 0.0001" solref="0.004 1" solimp="0.99 0.999 0.001"/>
     <body name="hip" pos="0 0 1">
       <joint name="rootx" type="slide" axis="1 0 0"/>
@@ -44,7 +45,7 @@ project's leg angles grow, so leg angles are sums of hinge angles with no sign f
       <!-- The hip collides with the floor (like a foot, but it is no foot) so that a fallen walker lies on it. -->
       <geom name="hip" type="sphere" size="0.05" contype="2" conaffinity="1" rgba="0.7 0.2 0.2 1"/>
       <site name="hip" pos="0 0 0" size="0.01"/>
-      <camera name="track" mode="track" pos="0 -3 0" xyaxes="1 0 0 0 0 1"/>
+      <camera name="track" mode="track" pos="0 -3 -0.4" xyaxes="1 0 0 0 0 1"/>
       <!-- Leg a is welded to the hip body (its pitch is rooty); leg b swings on the hip hinge. -->
       <body name="leg_a" pos="0 0 0">
         <inertial pos="0 0 -0.5" mass="5" diaginertia="1e-6 1e-6 1e-6"/>

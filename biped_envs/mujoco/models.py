@@ -20,19 +20,19 @@ heel strike; ``scripts/crossval_passive_compass.py`` measures the result):
 
 - ``timestep`` 0.002 s (five physics steps per 0.01 s control step) with the ``implicitfast`` integrator, which
   also integrates the swing-foot servo's damping implicitly. RK4 (Gymnasium's Walker2d) tracks the analytic
-  passive gait a little closer (step period +0.3 % against +1.0 %) but costs four times as much per step, which
+  passive gait a little closer (step period +0.3 % against +1.1 %) but costs four times as much per step, which
   would put the envs below Walker2d-v5's step rate.
 - Contact ``solref = (2·timestep, 1)``: the shortest time constant MuJoCo integrates stably (it clamps shorter
   ones), critically damped so a heel strike does not bounce: the impact is plastic and lasts a few milliseconds.
   ``solimp = (0.99, 0.999, 0.001)`` makes the constraint nearly hard (impedance 0.99 to 0.999 within 1 mm of
-  penetration), so feet sink well under a millimetre.
+  penetration): the compass twin standing on both feet sinks 1.3 µm.
 - Friction: MuJoCo has one Coulomb coefficient per contact, used both for sticking and for sliding; it cannot
   hold the thesis' two (static μs = 0.8, dynamic μd = 0.76, Table 6.1). The parameter ``friction`` is μs,
   because what the walkers need right is the onset of slip (``info["slip"]`` is ``|F_x| > μ F_y``, the thesis'
   ch. 5 rule); a foot that has started to slide is a fall for every task, so the 5 % lower sliding friction
   never shapes a gait. The cone is elliptic, which in a plane is exactly Coulomb's ``|F_x| <= μ F_y``, with
   ``impratio = 10``: MuJoCo's friction is a soft constraint that lets a loaded foot creep, and a high impratio
-  makes the frictional part stiffer than the normal one, so a sticking foot creeps by micrometres per step.
+  makes the frictional part stiffer than the normal one: a standing foot creeps at a few micrometres per second.
   Torsional and rolling friction are negligible (0.005, 0.0001).
 """
 
