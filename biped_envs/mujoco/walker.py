@@ -391,11 +391,15 @@ class MujocoWalker:
                 return
 
     def _touchdown_possible(self) -> bool:
-        """The armed swing foot, descending as fast as over the last control step, lands within two steps."""
-        height = self._lowest_foot_point(1 - self._stance)
+        """The swing foot is in the air ahead of the stance foot with its contacts on and, descending as fast as
+        over the last control step, would land within two control steps."""
+        st, sw = self._stance, 1 - self._stance
+        height = self._lowest_foot_point(sw)
         descent = self._previous_swing_height - height
         self._previous_swing_height = height
-        return self._contact_enabled[1 - self._stance] and height < 2.0 * max(descent, 0.0)
+        ankle_x = self.ankle_x()
+        return (self._contact_enabled[sw] and not self._contacts[sw].in_contact and ankle_x[sw] > ankle_x[st]
+                and height < 2.0 * max(descent, 0.0))
 
     def _update_stance(self) -> None:
         on_ground = [c.in_contact for c in self._contacts]
