@@ -1,0 +1,177 @@
+"""Run every rule on every env it may apply to over many seeded episodes, and write the generated report.
+
+    python -m rule_baselines.report                 # docs/rules_report.md and docs/rules_report.csv
+    python -m rule_baselines.report --episodes 10   # a quicker look
+
+Three parts: the rules × envs table (success, distance, speed, cost of transport, falls by reason, ZMP
+violations, slips); the virtual-slope walker's ZMP range against φ = 1°…5° (thesis Fig. 4.5); and the
+spring-damper walker's walking and ZMP range over a grid of ankle and hip stiffnesses (thesis Fig. 4.6).
+Every number in the report comes from this script; the file is never edited by hand.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import platform
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import biped_envs  # noqa: F401
+import rule_baselines
+from biped_envs import analysis
+from biped_envs.evaluation import format_falls, run_episode, run_episodes, summarise
+from biped_envs.models.params import CompassGaitParams
+
+ANALYTIC_ENVS = [f"biped_envs/CompassGait{task}-v0" for task in ("Passive", "Walk", "Start", "Recover")]
+MUJOCO_ENVS = [f"biped_envs/{walker}Walker{task}-v0" for walker in ("Footed", "Knee", "Torso")
+               for task in ("Walk", "Start", "Recover")]
+THESIS_TARGETS = {"Start": 0.9, "Recover": 0.8}
+
+
+def registered_envs() -> list[str]:
+    return [env_id for env_id in ANALYTIC_ENVS + MUJOCO_ENVS if env_id in gym.registry]
+
+
+def rules_table(episodes: int) -> list[dict]:
+    rows = []
+    for env_id in registered_envs():
+        for name in rule_baselines.RULES:
+            records = run_episodes(env_id, lambda env, name=name: rule_baselines.make(name, env), range(episodes))
+            rows.append({"rule": name, "env": env_id, **summarise(records)})
+    return rows
+
+
+def virtual_slope_zmp(slopes_deg=(1, 2, 3, 4, 5), steps: int = 20) -> list[dict]:
+    """Each virtual slope started on its own limit cycle (the passive one of that slope), as the thesis does."""
+    rows = []
+    for deg in slopes_deg:
+        phi = math.radians(deg)
+        guess = analysis.state_to_section(np.array([-0.3, 0.3, 1.14, 0.22]))
+        fixed = analysis.find_fixed_point(analysis.compass_gait_stepper(CompassGaitParams(slope=phi)), guess)
+        env = gym.make("biped_envs/CompassGaitWalk-v0", init_state=analysis.section_to_state(fixed.point),
+                       max_episode_steps=int(steps * 1.2 / 0.01))
+        policy = rule_baselines.make("virtual_gravity", env, slope=phi)
+        record = run_episode(env, policy, seed=0)
+        rows.append({"slope_deg": deg, "steps": record.steps_taken, "fell": record.fall_reason or "no",
+                     "zmp_min_cm": 100 * record.zmp_range[0], "zmp_max_cm": 100 * record.zmp_range[1],
+                     "speed": record.mean_speed, "cot": record.cot, "sin_phi": math.sin(phi)})
+    return rows
+
+
+def spring_damper_grid(ankle=(0.0, 1.0, 10.0, 100.0, 1000.0, 7500.0), hip=(5.0, 10.0, 20.0, 50.0, 200.0, 5000.0),
+                       seconds: float = 10.0) -> list[dict]:
+    """A long foot (1 m) so that the walker does not fall on the ZMP: the range is measured, then compared with
+    the 0.30 m foot (±0.15 m); torque limits raised to 10 kN·m so that the springs act as written."""
+    rows = []
+    for ka in ankle:
+        for kh in hip:
+            env = gym.make("biped_envs/CompassGaitWalk-v0", foot_length=1.0, max_hip_torque=1e4,
+                           max_ankle_torque=1e4, max_episode_steps=int(seconds / 0.01))
+            record = run_episode(env, rule_baselines.make("spring_damper", env, ankle_stiffness=ka,
+                                                          hip_stiffness=kh), seed=0)
+            inside = record.zmp_range[0] >= -0.15 and record.zmp_range[1] <= 0.15
+            walks = record.steps_taken >= 10 and not record.fall_reason
+            rows.append({"ankle_stiffness": ka, "hip_stiffness": kh, "steps": record.steps_taken, "walks": walks,
+                         "fell": record.fall_reason or "no", "zmp_min_cm": 100 * record.zmp_range[0],
+                         "zmp_max_cm": 100 * record.zmp_range[1], "inside_030_foot": inside,
+                         "mean_power_w": record.positive_work / record.duration, "speed": record.mean_speed})
+    return rows
+
+
+def _fmt(value, digits=3) -> str:
+    if isinstance(value, float):
+        return "–" if math.isnan(value) else f"{value:.{digits}f}"
+    return str(value)
+
+
+def write_report(out: Path, episodes: int) -> None:
+    started = time.time()
+    table = rules_table(episodes)
+    slopes = virtual_slope_zmp()
+    grid = spring_damper_grid()
+    elapsed = time.time() - started
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with open(out.with_suffix(".csv"), "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=["rule", "env", "episodes", "success_rate", "distance",
+                                                    "mean_speed", "cot", "falls", "zmp_violations", "slip_rate"])
+        writer.writeheader()
+        for row in table:
+            writer.writerow({**row, "falls": format_falls(row["falls"])})
+    lines = [
+        "# The thesis' rules on the biped_envs environments",
+        "",
+        f"Generated by `python -m rule_baselines.report --episodes {episodes}` in {elapsed:.0f} s on "
+        f"{platform.machine()} ({platform.python_version()}); do not edit by hand. Seeds 0…{episodes - 1} per "
+        "cell; each rule with its default parameters. CSV beside this file.",
+        "",
+        "## Every rule on every env",
+        "Success as the task defines it (biped_envs.tasks); distance (m) and mean speed (m/s) of the hip; COT the",
+        "median mechanical cost of transport of the episodes that travelled; ZMP violations the mean fraction of",
+        "control steps whose centre of pressure was outside the support polygon; slips the fraction of episodes",
+        "in which a contact left its friction cone.",
+        "",
+        "| rule | env | success | distance | speed | COT | falls | ZMP viol. | slips |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for row in table:
+        lines.append(f"| {row['rule']} | {row['env'].split('/')[1]} | {row['success_rate']:.2f} | "
+                     f"{row['distance']:.2f} | {row['mean_speed']:.2f} | {_fmt(row['cot'])} | "
+                     f"{format_falls(row['falls'])} | {row['zmp_violations']:.3f} | {row['slip_rate']:.2f} |")
+    lines += ["", "### The composite `thesis` controller against the targets", ""]
+    for row in table:
+        task = row["env"].split("/")[1].removesuffix("-v0")
+        for suffix, target in THESIS_TARGETS.items():
+            if row["rule"] == "thesis" and task.endswith(suffix):
+                verdict = "meets" if row["success_rate"] >= target else "falls short of"
+                lines.append(f"- {task}: success {row['success_rate']:.2f}, {verdict} the {target:.0%} target.")
+    lines += [
+        "",
+        "## Virtual slope: ZMP range against φ (thesis Fig. 4.5)",
+        "Each slope starts on its own limit cycle. The ZMP here is the exact centre of pressure, −τ_ankle / N; it",
+        "stays behind the ankle because the virtual-gravity ankle torque always pitches the walker forward. The",
+        "thesis' eq. 4.7 adds the gravity moment of the legs to the ankle torque and reports a range symmetric",
+        "about the ankle (−8.7 to 8.9 cm at 4°); that formula is not the centre of pressure. COT equals sin φ:",
+        "the actuators supply what the slope would.",
+        "",
+        "| φ (°) | steps | fell | ZMP min (cm) | ZMP max (cm) | speed (m/s) | COT | sin φ |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for row in slopes:
+        lines.append(f"| {row['slope_deg']} | {row['steps']} | {row['fell']} | {row['zmp_min_cm']:.1f} | "
+                     f"{row['zmp_max_cm']:.1f} | {row['speed']:.3f} | {row['cot']:.4f} | {row['sin_phi']:.4f} |")
+    lines += [
+        "",
+        "## Springs and dampers: where (Ka, Kh) walks with the ZMP inside a 0.30 m foot (thesis Fig. 4.6)",
+        "Critical damping, hip rest angle P = 0.6 rad; a 1 m foot so that the range can be measured; 10 s from the",
+        "Walk task's start; the thesis' own example is Ka = 7500, Kh = 5000. \"Walks\" means ≥ 10 steps without a fall.",
+        "",
+        "| Ka (N·m/rad) | Kh (N·m/rad) | steps | fell | walks | ZMP min (cm) | ZMP max (cm) | inside ±15 cm "
+        "| mean power (W) | speed (m/s) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for row in grid:
+        lines.append(f"| {row['ankle_stiffness']:.0f} | {row['hip_stiffness']:.0f} | {row['steps']} | "
+                     f"{row['fell']} | {'yes' if row['walks'] else 'no'} | {_fmt(row['zmp_min_cm'], 1)} | {_fmt(row['zmp_max_cm'], 1)} | "
+                     f"{'yes' if row['inside_030_foot'] else 'no'} | {row['mean_power_w']:.1f} | "
+                     f"{row['speed']:.2f} |")
+    out.write_text("\n".join(lines) + "\n")
+    print(f"wrote {out} and {out.with_suffix('.csv')} in {elapsed:.0f} s")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--episodes", type=int, default=50, help="seeded episodes per rule and env")
+    parser.add_argument("--out", type=Path, default=Path("docs/rules_report.md"))
+    args = parser.parse_args()
+    if args.episodes < 1:
+        parser.error("--episodes must be >= 1")
+    write_report(args.out, args.episodes)
+
+
+if __name__ == "__main__":
+    main()
