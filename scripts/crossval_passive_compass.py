@@ -132,7 +132,8 @@ def mujoco_passive_walk(state: np.ndarray, slope: float, steps: int, max_time: f
 def comparison_table(gait: AnalyticGait, walk: WalkRecord) -> str:
     rows = [
         ("steps walked", f"{walk.steps}{' (fell)' if walk.fell else ''}", "limit cycle", ""),
-        ("step period (s)", f"{walk.period:.4f}", f"{gait.period:.4f}", f"{100 * (walk.period / gait.period - 1):+.2f} %"),
+        ("step period (s)", f"{walk.period:.4f}", f"{gait.period:.4f}",
+         f"{100 * (walk.period / gait.period - 1):+.2f} %"),
         ("step length (m)", f"{walk.step_length:.4f}", f"{gait.step_length:.4f}",
          f"{100 * (walk.step_length / gait.step_length - 1):+.2f} %"),
     ]

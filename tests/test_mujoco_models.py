@@ -148,12 +148,14 @@ def test_knee_walker_defaults_are_table_6_1():
 
 # --------------------------------------------------------------------------------------------- gait state
 @pytest.mark.parametrize("kind", KINDS)
-def test_set_gait_state_then_gait_state_round_trips(kind):
+@pytest.mark.parametrize("stance_leg", ("a", "b"))
+def test_set_gait_state_then_gait_state_round_trips(kind, stance_leg):
     walker = MujocoWalker(kind)
     state = np.array([-0.23, 0.31, 1.17, -0.42])
-    walker.set_gait_state(*state)
+    walker.set_gait_state(*state, stance_leg=stance_leg)
+    assert walker.stance_leg == stance_leg
     assert np.max(np.abs(walker.gait_state() - state)) <= 1e-9
-    assert walker.ankle_x()[0] == pytest.approx(0.0, abs=1e-12)  # the stance foot at x = 0 ...
+    assert walker.ankle_x()["ab".index(stance_leg)] == pytest.approx(0.0, abs=1e-12)  # the stance foot at x = 0 ...
     assert walker.foot_contacts()[0].in_contact  # ... on the ground
 
 
@@ -229,6 +231,44 @@ def test_ankle_push_off_puts_the_zmp_towards_the_toe_inside_the_foot():
     assert walker.phase == "single" and not swing.in_contact
     assert walker.zmp() == pytest.approx(5.0 / stance.normal_force, abs=5e-4)
     assert walker.zmp_in_support()
+
+
+@pytest.mark.parametrize("stance_leg", ("a", "b"))
+def test_torso_walker_torques_are_couples_on_the_legs_the_convention_names(stance_leg):
+    """Each hinge's generalized force is the sum of the torques on the bodies it carries: hip (3 N m on the
+    swing thigh, reaction on the stance thigh), torso (2 N m on the torso, reaction on the stance thigh),
+    stance ankle (1.5 N m on the stance shank, reaction on its foot), stance knee (0.7 N m on the stance
+    shank, reaction on its thigh)."""
+    walker = MujocoWalker("torso")
+    walker.set_gait_state(*SINGLE_SUPPORT_STATE, stance_leg=stance_leg)
+    walker.apply_torques(hip=3.0, stance_ankle=1.5, stance_knee=0.7, torso=2.0)
+    walker.step()
+
+    def generalized_force(joint):
+        return walker.data.qfrc_actuator[walker.model.joint(joint).dofadr[0]]
+
+    # rooty carries everything: the couples cancel. hip carries thigh b; torso carries the torso.
+    assert generalized_force("rooty") == pytest.approx(0.0, abs=1e-12)
+    assert generalized_force("hip") == pytest.approx(3.0 if stance_leg == "a" else -3.0 - 2.0)
+    assert generalized_force("torso") == pytest.approx(2.0)
+    assert generalized_force(f"knee_{stance_leg}") == pytest.approx(0.7)
+    assert generalized_force(f"ankle_{stance_leg}") == pytest.approx(-1.5)  # the hinge carries the foot
+
+
+def test_trailing_ankle_torque_acts_only_while_the_trailing_foot_is_on_the_ground():
+    walker = MujocoWalker("footed")
+
+    def trailing_ankle_force():
+        return walker.data.qfrc_actuator[walker.model.joint("ankle_b").dofadr[0]]
+
+    walker.set_rest_pose(0.2)
+    walker.apply_torques(trailing_ankle=3.0)
+    walker.step()
+    assert trailing_ankle_force() == pytest.approx(-3.0)
+    walker.set_gait_state(*SINGLE_SUPPORT_STATE)
+    walker.apply_torques(trailing_ankle=3.0)
+    walker.step()
+    assert abs(trailing_ankle_force()) < 0.05  # only the servo levelling the 0.05 kg foot in the air
 
 
 def test_knee_and_torso_torques_are_refused_by_walkers_without_them():

@@ -13,13 +13,16 @@ ankle-to-hip line.
 Torques (project convention → MuJoCo). A project torque acts on a leg, positive in the sense leg angles grow;
 a MuJoCo hinge force ``u`` acts ``+u`` on the hinge's child body and ``-u`` on its parent. Hence:
 
-| project torque | MuJoCo |
-| --- | --- |
-| ``hip``: on the swing leg, reaction on the stance leg | ``hip`` motor (leg b on leg a): ``+hip`` when leg b swings, ``-hip`` when leg a swings |
-| ``stance_ankle``, ``trailing_ankle``: on a leg from its foot | ``ankle_<side>`` actuator with gain -1 (the foot is the hinge's child), so its ctrl is the project torque |
-| the same, compass twin | a torque from the ground on the leg body (``xfrc_applied``): the couple the analytic model applies at a point foot |
-| ``stance_knee``, ``swing_knee``: on a shank from its thigh, positive flexing | ``knee_<side>`` motor, gain +1 |
-| ``torso``: on the torso from the stance thigh, positive pitching it forward | ``torso`` motor, whose reaction falls on thigh a; when leg b stands, ``-torso`` is added to the hip motor to move that reaction onto thigh b |
+- ``hip`` (on the swing leg, its reaction on the stance leg) drives the ``hip`` motor (on leg b from leg a):
+  ``+hip`` while leg b swings, ``-hip`` while leg a swings.
+- ``stance_ankle`` and ``trailing_ankle`` (on a leg from its foot) drive ``ankle_<side>`` actuators with gain -1
+  (the foot is the hinge's child), so their ctrl is the project torque. The compass twin has no ankle hinge:
+  its ankle torque is a torque from the ground on the leg body (``xfrc_applied``), the couple the analytic
+  model applies at a point foot.
+- ``stance_knee`` and ``swing_knee`` (on a shank from its thigh, positive flexing) drive ``knee_<side>``, gain +1.
+- ``torso`` (on the torso from the stance thigh, positive pitching it forward) drives the ``torso`` motor, whose
+  reaction falls on thigh a; while leg b stands, ``-torso`` is added to the hip motor to move that reaction
+  onto thigh b.
 
 An ankle torque acts only while its foot is on the ground (for the trailing ankle: the convention's double
 support). A foot in the air is held parallel to the ground by a critically damped servo on its ankle (natural
@@ -45,7 +48,8 @@ MuJoCo's soft elliptic friction cone for a few milliseconds and brake the swing 
 
 Positive work: motors hold their torque through a control step, so their work over it is exactly ``τ·Δq``;
 ``step_positive_work`` sums ``max(0, τ·Δq)`` over the actuators (and the compass twin's ground couples), which
-equals ``Σ ∫ max(0, τ·ω) dt`` unless a joint reverses within the step.
+equals ``Σ ∫ max(0, τ·ω) dt`` unless a joint reverses within the step. The levelling servo's force varies within
+a step and is taken at its end; it moves a foot in the air, whose work is small.
 
 Contact forces and positions are those of MuJoCo's last kinematics pass, one physics timestep (2 ms) before the
 state that ``gait_state`` reads, as in Gymnasium's MuJoCo envs.
@@ -196,12 +200,18 @@ class MujocoWalker:
         self.model.cam_mat0[self._camera] = np.array([image_right, image_up, backwards]).T.ravel()
 
     # ----------------------------------------------------------------------------------------------- state
-    def set_gait_state(self, theta_st: float, theta_sw: float, dtheta_st: float, dtheta_sw: float) -> None:
+    def set_gait_state(self, theta_st: float, theta_sw: float, dtheta_st: float, dtheta_sw: float,
+                       stance_leg: str = "a") -> None:
         """Put the walker in the gait state ``(θ_st, θ_sw, θ̇_st, θ̇_sw)`` (docs/conventions.md).
 
-        Leg a stands, its foot on the ground at x = 0 and at rest; knees are straight, feet flat (parallel to
-        the ground), the torso along the ground normal. Torques, pushes and the heel-strike record are cleared.
+        ``stance_leg`` (``"a"`` or ``"b"``) stands, its foot on the ground at x = 0 and at rest; knees are
+        straight, feet flat (parallel to the ground), the torso along the ground normal. Torques, pushes and the
+        heel-strike record are cleared.
         """
+        if stance_leg not in _SIDES:
+            raise ValueError(f"stance_leg must be 'a' or 'b', got {stance_leg!r}")
+        st = _SIDES.index(stance_leg)
+        sw = 1 - st
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         r = self._ankle_to_hip
@@ -209,14 +219,16 @@ class MujocoWalker:
         d.qpos[1] = self._ankle_height + r * math.cos(theta_st) - INITIAL_SINK
         d.qvel[0] = r * math.cos(theta_st) * dtheta_st
         d.qvel[1] = -r * math.sin(theta_st) * dtheta_st
-        d.qpos[self._rooty_q], d.qvel[self._rooty_v] = theta_st, dtheta_st
-        d.qpos[self._hip_q], d.qvel[self._hip_v] = theta_sw - theta_st, dtheta_sw - dtheta_st
+        theta, dtheta = [0.0, 0.0], [0.0, 0.0]
+        theta[st], theta[sw], dtheta[st], dtheta[sw] = theta_st, theta_sw, dtheta_st, dtheta_sw
+        d.qpos[self._rooty_q], d.qvel[self._rooty_v] = theta[0], dtheta[0]
+        d.qpos[self._hip_q], d.qvel[self._hip_v] = theta[1] - theta[0], dtheta[1] - dtheta[0]
         if self.has_feet:
-            for side, (theta, dtheta) in enumerate(((theta_st, dtheta_st), (theta_sw, dtheta_sw))):
-                d.qpos[self._ankle_q[side]], d.qvel[self._ankle_v[side]] = -theta, -dtheta
+            for side in range(2):
+                d.qpos[self._ankle_q[side]], d.qvel[self._ankle_v[side]] = -theta[side], -dtheta[side]
         if self.has_torso:
-            d.qpos[self._torso_q], d.qvel[self._torso_v] = -theta_st, -dtheta_st
-        self._stance = 0
+            d.qpos[self._torso_q], d.qvel[self._torso_v] = -theta[0], -dtheta[0]
+        self._stance = st
         self._torques = dict.fromkeys(_TORQUES, 0.0)
         self._push_force, self._push_steps_left = 0.0, 0
         for side in range(2):
@@ -228,19 +240,20 @@ class MujocoWalker:
         mujoco.mj_forward(m, d)
         swing_foot_rising = d.qvel[1] + r * math.sin(theta_sw) * dtheta_sw > 0.0
         if self.ignore_scuffing and (
-            self._lowest_foot_point(1) < -SUPPORT_TOLERANCE
+            self._lowest_foot_point(sw) < -SUPPORT_TOLERANCE
             or (self._trailing_foot_lifts_at_impact and swing_foot_rising and theta_sw > theta_st)
         ):
-            self._enable_contact(1, False)
+            self._enable_contact(sw, False)
             mujoco.mj_forward(m, d)
-        self._previous_swing_height = self._lowest_foot_point(1)
+        self._previous_swing_height = self._lowest_foot_point(sw)
         self._update_contacts()
         self._was_on_ground = [c.in_contact for c in self._contacts]
         self._update_zmp()
 
-    def set_rest_pose(self, half_angle: float) -> None:
-        """Stand still on both feet, the legs ``half_angle`` (rad) either side of the normal, leg a leading."""
-        self.set_gait_state(-half_angle, half_angle, 0.0, 0.0)
+    def set_rest_pose(self, half_angle: float, stance_leg: str = "a") -> None:
+        """Stand still on both feet, the legs ``half_angle`` (rad) either side of the normal, ``stance_leg``
+        leading."""
+        self.set_gait_state(-half_angle, half_angle, 0.0, 0.0, stance_leg)
 
     def _leg_angles(self) -> tuple[list[float], list[float]]:
         """Angles and rates of legs a and b: the pitch of each foot-to-hip line."""
