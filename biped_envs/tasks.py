@@ -20,11 +20,19 @@ Reward terms (each reported in ``info`` as ``reward_<term>``):
 - ``energy``: ``−energy_cost_weight · ΔW⁺ / (m_total g L)``, the positive actuator work of the step, made
   dimensionless (its sum over an episode is a cost of transport times the distance in leg lengths);
 - ``ctrl``: ``−ctrl_cost_weight · ‖a‖²`` on the normalised action.
+
+One env or many: every method serves the single env (``CompassGaitEnv``) and the batched one
+(``biped_envs.vector.CompassGaitVectorEnv``), so the task logic exists once. Where a method takes ``rng`` it is
+either one ``numpy.random.Generator`` (one env: the results are numbers) or a sequence of them, one per env (the
+results are arrays over those envs). Each env draws from its own generator in the same order either way, which is
+what makes env ``i`` of a batch seeded with ``s`` replay ``gym.make`` seeded with ``s + i``. ``StepOutcome`` and
+``EpisodeSummary`` likewise hold numbers or arrays of ``n`` envs, and the reward terms and success come back in kind.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -37,33 +45,46 @@ THESIS_PASSIVE_STATE = (-0.2720, 0.2720, 1.09, 0.30)
 THESIS_VIRTUAL_SLOPE_STATE = (-0.2989, 0.2989, 1.1413, 0.2167)
 
 
+Rng = np.random.Generator | Sequence[np.random.Generator]
+
+
+def _generators(rng: Rng) -> tuple[Sequence[np.random.Generator], bool]:
+    """The per-env generators of ``rng`` and whether it was a single one (results are then numbers)."""
+    if isinstance(rng, np.random.Generator):
+        return (rng,), True
+    return rng, False
+
+
 @dataclass(frozen=True)
 class Start:
-    """How an episode begins: a single-support post-impact ``gait_state``, or standing at rest (``rest_half_angle``,
-    the angle of each leg from the normal, feet flat)."""
+    """How an episode begins: a single-support post-impact ``gait_state`` ``(4,)``, or standing at rest
+    (``rest_half_angle``, the angle of each leg from the normal, feet flat). For a batch of envs ``(n, 4)`` and
+    ``(n,)``."""
 
     gait_state: np.ndarray | None = None
-    rest_half_angle: float | None = None
+    rest_half_angle: float | np.ndarray | None = None
 
 
 @dataclass
 class StepOutcome:
-    """What the walker did in one control step, as the task needs it."""
+    """What the walker did in one control step, as the task needs it (numbers, or arrays over envs)."""
 
-    dx: float  # hip travel along the ground during the step (m)
+    dx: float | np.ndarray  # hip travel along the ground during the step (m)
     dt: float
-    positive_work: float  # actuator positive work during the step (J)
-    action: np.ndarray
-    fallen: bool
+    positive_work: float | np.ndarray  # actuator positive work during the step (J)
+    action: np.ndarray  # (3,), or (n, 3)
+    fallen: bool | np.ndarray
 
 
 @dataclass
 class EpisodeSummary:
-    fallen: bool
-    steps_taken: int
-    at_rest: bool
-    distance: float
-    duration: float
+    """The episode so far (numbers, or arrays over envs)."""
+
+    fallen: bool | np.ndarray
+    steps_taken: int | np.ndarray
+    at_rest: bool | np.ndarray
+    distance: float | np.ndarray
+    duration: float | np.ndarray
 
 
 @dataclass
@@ -88,41 +109,48 @@ class Task:
         self.reset_noise_scale = check_range("reset_noise_scale", self.reset_noise_scale, 0.0, 0.2)
 
     # --- episode start -------------------------------------------------------------------------------------
-    def sample_start(self, rng: np.random.Generator) -> Start:
+    def sample_start(self, rng: Rng) -> Start:
         raise NotImplementedError
 
-    def _noisy_gait(self, state, rng: np.random.Generator) -> Start:
+    def _noisy_gait(self, state, rng: Rng) -> Start:
         """A post-impact state with uniform noise, kept symmetric (θ_sw = −θ_st) so both feet are on the ground."""
+        generators, single = _generators(rng)
         th, _, dth_st, dth_sw = state
-        noise = rng.uniform(-self.reset_noise_scale, self.reset_noise_scale, size=3)
-        th = th + noise[0]
-        return Start(gait_state=np.array([th, -th, dth_st + noise[1], dth_sw + noise[2]]))
+        noise = np.array([g.uniform(-self.reset_noise_scale, self.reset_noise_scale, size=3) for g in generators])
+        th = th + noise[:, 0]
+        gait = np.stack([th, -th, dth_st + noise[:, 1], dth_sw + noise[:, 2]], axis=1)
+        return Start(gait_state=gait[0] if single else gait)
 
     # --- disturbances --------------------------------------------------------------------------------------
-    def reset_disturbances(self, rng: np.random.Generator) -> None:
-        """Called at every reset."""
+    def reset_disturbances(self, rng: Rng, envs: np.ndarray | None = None) -> None:
+        """Called at every reset: of every env (``envs`` None, one generator per env), or of the envs ``envs``
+        (indices into the batch, one generator each)."""
 
-    def push_force(self, time: float, rng: np.random.Generator) -> float:
-        """Horizontal force on the hip (N) during the control step that starts at ``time``."""
-        return 0.0
+    def push_force(self, time: float | np.ndarray, rng: Rng) -> float | np.ndarray:
+        """Horizontal force on the hip (N) during the control step that starts at ``time`` (each env's own
+        episode time)."""
+        return 0.0 * time
 
-    def stop_at_heel_strike(self, rng: np.random.Generator) -> bool:
-        """Whether to bring the walker to rest at this heel strike (a full stop)."""
-        return False
+    def stop_at_heel_strike(self, rng: Rng) -> bool | np.ndarray:
+        """Whether to bring the walker to rest at this heel strike (a full stop); ``rng``: the envs that struck."""
+        generators, single = _generators(rng)
+        stops = np.zeros(len(generators), dtype=bool)
+        return bool(stops[0]) if single else stops
 
     # --- reward and success --------------------------------------------------------------------------------
-    def progress_terms(self, outcome: StepOutcome) -> dict[str, float]:
+    def progress_terms(self, outcome: StepOutcome) -> dict[str, float | np.ndarray]:
         raise NotImplementedError
 
-    def reward_terms(self, outcome: StepOutcome) -> dict[str, float]:
+    def reward_terms(self, outcome: StepOutcome) -> dict[str, float | np.ndarray]:
         terms = self.progress_terms(outcome)
-        terms["alive"] = 0.0 if outcome.fallen else self.healthy_reward
+        terms["alive"] = self.healthy_reward * np.logical_not(outcome.fallen)
         terms["energy"] = -self.energy_cost_weight * outcome.positive_work / self.weight_length
-        terms["ctrl"] = -self.ctrl_cost_weight * float(np.sum(np.square(outcome.action)))
+        terms["ctrl"] = -self.ctrl_cost_weight * np.square(outcome.action).sum(axis=-1)
         return terms
 
-    def is_success(self, summary: EpisodeSummary) -> bool:
-        return (not summary.fallen) and summary.steps_taken >= self.min_steps and not summary.at_rest
+    def is_success(self, summary: EpisodeSummary) -> bool | np.ndarray:
+        return (np.logical_not(summary.fallen) & (summary.steps_taken >= self.min_steps)
+                & np.logical_not(summary.at_rest))
 
 
 @dataclass
@@ -138,10 +166,10 @@ class PassiveTask(Task):
         super().__post_init__()
         self.forward_reward_weight = check_range("forward_reward_weight", self.forward_reward_weight, 0.0, 1e3)
 
-    def sample_start(self, rng: np.random.Generator) -> Start:
+    def sample_start(self, rng: Rng) -> Start:
         return self._noisy_gait(THESIS_PASSIVE_STATE, rng)
 
-    def progress_terms(self, outcome: StepOutcome) -> dict[str, float]:
+    def progress_terms(self, outcome: StepOutcome) -> dict[str, float | np.ndarray]:
         return {"forward": self.forward_reward_weight * outcome.dx / outcome.dt}
 
 
@@ -158,9 +186,9 @@ class LevelGroundTask(Task):
         self.target_speed = check_range("target_speed", self.target_speed, 0.0, 10.0, low_open=True)
         self.speed_reward_weight = check_range("speed_reward_weight", self.speed_reward_weight, 0.0, 1e3)
 
-    def progress_terms(self, outcome: StepOutcome) -> dict[str, float]:
-        error = abs(outcome.dx / outcome.dt - self.target_speed) / self.target_speed
-        return {"speed": self.speed_reward_weight * max(-1.0, 1.0 - error)}
+    def progress_terms(self, outcome: StepOutcome) -> dict[str, float | np.ndarray]:
+        error = np.abs(outcome.dx / outcome.dt - self.target_speed) / self.target_speed
+        return {"speed": self.speed_reward_weight * np.maximum(-1.0, 1.0 - error)}
 
 
 @dataclass
@@ -169,12 +197,13 @@ class WalkTask(LevelGroundTask):
 
     name: str = "Walk"
 
-    def sample_start(self, rng: np.random.Generator) -> Start:
+    def sample_start(self, rng: Rng) -> Start:
         return self._noisy_gait(THESIS_VIRTUAL_SLOPE_STATE, rng)
 
-    def is_success(self, summary: EpisodeSummary) -> bool:
-        mean_speed = summary.distance / summary.duration if summary.duration > 0 else 0.0
-        return super().is_success(summary) and mean_speed >= 0.5 * self.target_speed
+    def is_success(self, summary: EpisodeSummary) -> bool | np.ndarray:
+        # mean speed distance / duration >= target / 2, multiplied out so that duration 0 (at reset) needs no guard
+        fast_enough = summary.distance >= 0.5 * self.target_speed * summary.duration
+        return super().is_success(summary) & fast_enough
 
 
 @dataclass
@@ -193,8 +222,10 @@ class StartTask(LevelGroundTask):
         high = check_range("stance_half_angle_range[1]", high, low, 0.6)
         self.stance_half_angle_range = (low, high)
 
-    def sample_start(self, rng: np.random.Generator) -> Start:
-        return Start(rest_half_angle=float(rng.uniform(*self.stance_half_angle_range)))
+    def sample_start(self, rng: Rng) -> Start:
+        generators, single = _generators(rng)
+        half_angles = np.array([g.uniform(*self.stance_half_angle_range) for g in generators])
+        return Start(rest_half_angle=float(half_angles[0]) if single else half_angles)
 
 
 @dataclass
@@ -204,7 +235,8 @@ class RecoverTask(LevelGroundTask):
     Pushes arrive at exponentially distributed intervals (mean ``push_interval`` s, none in the first
     ``push_interval`` s), each a constant horizontal force of magnitude uniform in ``push_force_range`` (N), forward
     or backward with equal probability, held for ``push_duration`` s. Each heel strike is a full stop with
-    probability ``stop_probability``.
+    probability ``stop_probability``. The push schedule is per env: arrays over the envs the task serves (one for
+    the single env), sized by the full reset.
     """
 
     name: str = "Recover"
@@ -212,9 +244,9 @@ class RecoverTask(LevelGroundTask):
     push_duration: float = 0.1
     push_interval: float = 3.0
     stop_probability: float = 0.05
-    _next_push: float = field(default=math.inf, init=False, repr=False)
-    _push_end: float = field(default=-math.inf, init=False, repr=False)
-    _push: float = field(default=0.0, init=False, repr=False)
+    _next_push: np.ndarray = field(default_factory=lambda: np.full(1, math.inf), init=False, repr=False)
+    _push_end: np.ndarray = field(default_factory=lambda: np.full(1, -math.inf), init=False, repr=False)
+    _push: np.ndarray = field(default_factory=lambda: np.zeros(1), init=False, repr=False)
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -226,24 +258,36 @@ class RecoverTask(LevelGroundTask):
         self.push_interval = check_range("push_interval", self.push_interval, 0.0, 1e4, low_open=True)
         self.stop_probability = check_range("stop_probability", self.stop_probability, 0.0, 1.0)
 
-    def sample_start(self, rng: np.random.Generator) -> Start:
+    def sample_start(self, rng: Rng) -> Start:
         return self._noisy_gait(THESIS_VIRTUAL_SLOPE_STATE, rng)
 
-    def reset_disturbances(self, rng: np.random.Generator) -> None:
-        self._next_push = self.push_interval + rng.exponential(self.push_interval)
-        self._push_end = -math.inf
-        self._push = 0.0
+    def reset_disturbances(self, rng: Rng, envs: np.ndarray | None = None) -> None:
+        generators, _ = _generators(rng)
+        if envs is None:
+            envs = slice(None)
+            self._next_push = np.empty(len(generators))
+            self._push_end = np.empty(len(generators))
+            self._push = np.empty(len(generators))
+        self._next_push[envs] = [self.push_interval + g.exponential(self.push_interval) for g in generators]
+        self._push_end[envs] = -math.inf
+        self._push[envs] = 0.0
 
-    def push_force(self, time: float, rng: np.random.Generator) -> float:
-        if time >= self._next_push:
-            sign = 1.0 if rng.random() < 0.5 else -1.0
-            self._push = sign * rng.uniform(*self.push_force_range)
-            self._push_end = time + self.push_duration
-            self._next_push = self._push_end + rng.exponential(self.push_interval)
-        return self._push if time < self._push_end - 1e-12 else 0.0
+    def push_force(self, time: float | np.ndarray, rng: Rng) -> float | np.ndarray:
+        generators, single = _generators(rng)
+        for i in np.flatnonzero(time >= self._next_push):
+            g, start = generators[i], time if single else time[i]
+            sign = 1.0 if g.random() < 0.5 else -1.0
+            self._push[i] = sign * g.uniform(*self.push_force_range)
+            self._push_end[i] = start + self.push_duration
+            self._next_push[i] = self._push_end[i] + g.exponential(self.push_interval)
+        force = np.where(time < self._push_end - 1e-12, self._push, 0.0)
+        return float(force[0]) if single else force
 
-    def stop_at_heel_strike(self, rng: np.random.Generator) -> bool:
-        return self.stop_probability > 0.0 and rng.random() < self.stop_probability
+    def stop_at_heel_strike(self, rng: Rng) -> bool | np.ndarray:
+        generators, single = _generators(rng)
+        p = self.stop_probability
+        stops = np.array([p > 0.0 and g.random() < p for g in generators], dtype=bool)
+        return bool(stops[0]) if single else stops
 
 
 TASKS: dict[str, type[Task]] = {

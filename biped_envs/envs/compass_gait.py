@@ -1,4 +1,9 @@
-"""The analytic compass-gait walker with feet as a Gymnasium environment, for any task of ``biped_envs.tasks``."""
+"""The analytic compass-gait walker with feet as a Gymnasium environment, for any task of ``biped_envs.tasks``.
+
+The pieces an env builds around the physics (the start state from a task's ``Start``, the ``info`` contract of
+docs/conventions.md) are module functions that take one walker array or a batch of them, so that the batched env
+(``biped_envs.vector``) reports exactly what this env reports.
+"""
 
 from __future__ import annotations
 
@@ -11,6 +16,7 @@ from gymnasium import spaces
 
 from biped_envs.envs.rendering import WalkerRenderer
 from biped_envs.models import walker as wk
+from biped_envs.models.batch import HIP_X, HIP_VX, N_OBS, N_READOUT, ZMP, ZMP_IN_SUPPORT, walker_readout
 from biped_envs.models.compass_gait import (
     BETA,
     DBETA,
@@ -33,6 +39,92 @@ from biped_envs.tasks import EpisodeSummary, Start, StepOutcome, Task, make_task
 MAX_SUBSTEP = 0.01
 PHASE_NAMES = ("single", "double", "double", "single")
 GAIT_STATE = [TH_ST, TH_SW, DTH_ST, DTH_SW]
+# Object arrays, so that indexing with a walker's code gives its string and with a batch of codes an array of them.
+_PHASE_NAMES = np.array(PHASE_NAMES, dtype=object)
+_FALL_REASONS = np.array(wk.FALL_REASONS, dtype=object)
+
+
+def initial_walker_state(start: Start) -> np.ndarray:
+    """The walker array (``(N_WALKER,)``, or ``(n, N_WALKER)`` for a batch ``Start``) an episode begins from.
+
+    A gait state with zero rates and θ_sw = −θ_st is standing still on both feet.
+    """
+    if start.gait_state is not None:
+        gait = np.asarray(start.gait_state, dtype=np.float64)
+        state = np.zeros(gait.shape[:-1] + (wk.N_WALKER,))
+        state[..., GAIT_STATE] = gait
+        at_rest = (gait[..., 2] == 0.0) & (gait[..., 3] == 0.0) & (gait[..., 1] == -gait[..., 0])
+        state[..., wk.MODE] = np.where(at_rest, wk.REST, wk.SINGLE)
+    else:
+        half_angle = np.asarray(start.rest_half_angle, dtype=np.float64)
+        state = np.zeros(half_angle.shape + (wk.N_WALKER,))
+        state[..., TH_ST] = -half_angle
+        state[..., TH_SW] = half_angle
+        state[..., wk.MODE] = wk.REST
+    # Before the first heel strike the "last post-impact state" is the start.
+    state[..., wk.POST_IMPACT:wk.POST_IMPACT + 4] = state[..., GAIT_STATE]
+    return state
+
+
+def _columns(array: np.ndarray):
+    """The entries of a walker array as numbers (1-D), or its columns as arrays over the envs (2-D)."""
+    return array.tolist() if array.ndim == 1 else array.T
+
+
+def _codes(value):
+    """A stored integer code (mode, fall reason, count) as an int, or an integer array for a batch."""
+    return value.astype(np.intp) if isinstance(value, np.ndarray) else int(value)
+
+
+def _select(condition, if_true, if_false):
+    return np.where(condition, if_true, if_false) if isinstance(condition, np.ndarray) else (
+        if_true if condition else if_false)
+
+
+def cost_of_transport(work, distance, weight: float):
+    """Mechanical cost of transport: positive work / (``weight`` × distance); 0 before any work, inf for work
+    without travel. Numbers or arrays."""
+    travelled = distance > 0.0
+    per_distance = work / (weight * _select(travelled, distance, 1.0))
+    return _select(travelled, per_distance, _select(work == 0.0, 0.0, math.inf))
+
+
+def walker_info(task: Task, params: CompassGaitParams, state: np.ndarray, readout: np.ndarray, start_x, duration,
+                terms: dict) -> dict[str, Any]:
+    """The ``info`` contract (docs/conventions.md) of one walker or a batch.
+
+    ``state`` is a walker array and ``readout`` its ``biped_envs.models.batch`` readout, both 1-D (the values are
+    numbers) or 2-D over ``n`` envs (the values are arrays of ``n``, as a Gymnasium vector env returns them);
+    ``start_x`` is the hip position at reset, ``duration`` the episode time, ``terms`` the task's reward terms.
+    """
+    s, r = _columns(state), _columns(readout)
+    mode = _codes(s[wk.MODE])
+    distance = r[HIP_X] - start_x
+    work = s[WORK]
+    info = {
+        "x_position": r[HIP_X],
+        "x_velocity": r[HIP_VX],
+        "distance": distance,
+        "steps_taken": _codes(s[wk.STEPS]),
+        "heel_strike": s[wk.HEEL_STRUCK] != 0.0,
+        "post_impact_state": state[..., wk.POST_IMPACT:wk.POST_IMPACT + 4].copy(),
+        "phase": _PHASE_NAMES[mode],
+        "zmp": r[ZMP],
+        "zmp_in_support": r[ZMP_IN_SUPPORT] != 0.0,
+        "slip": s[wk.SLIPPED] != 0.0,
+        "fallen": mode == wk.FALLEN,
+        "fall_reason": _FALL_REASONS[_codes(s[wk.FALL_REASON])],
+        "positive_work": work,
+        "cot": cost_of_transport(work, distance, task.weight_length / params.leg_length),
+    }
+    for name, value in terms.items():
+        info["reward_" + name] = value
+    # Every step says whether the episode would count as a success if it ended now, so that the value read at the
+    # last step (as SB3's EvalCallback does) is right whether the episode terminated or was truncated.
+    summary = EpisodeSummary(fallen=info["fallen"], steps_taken=info["steps_taken"], at_rest=mode == wk.REST,
+                             distance=distance, duration=duration)
+    info["is_success"] = task.is_success(summary)
+    return info
 
 
 class CompassGaitEnv(gym.Env):
@@ -138,6 +230,7 @@ class CompassGaitEnv(gym.Env):
         self._u = np.zeros(N_INPUT)
         self._torque_scale = np.array([self._max_hip_torque, self._max_ankle_torque, self._max_ankle_torque])
         self._state = wk.new_walker_state()
+        self._readout = np.zeros(N_READOUT)
         self._time = 0.0
         self._start_x = 0.0
         self._renderer: WalkerRenderer | None = None
@@ -149,30 +242,32 @@ class CompassGaitEnv(gym.Env):
         if options is not None and options.get("init_state") is not None:
             init_state = self._validated_init_state(options["init_state"])
         start = Start(gait_state=init_state) if init_state is not None else self.task.sample_start(self.np_random)
-        self._state = self._initial_walker_state(start)
+        self._state = initial_walker_state(start)
         self.task.reset_disturbances(self.np_random)
         self._u[:] = 0.0
         self._time = 0.0
-        self._start_x = self._hip_x()
+        walker_readout(self._state, self._u, self._p, self._readout)
+        self._start_x = self._readout[HIP_X]
         if self.render_mode == "human":
             self.render()
         return self._observation(), self._info({})
 
     def step(self, action):
         action = np.asarray(action, dtype=np.float64).reshape(3)
-        if not np.all(np.isfinite(action)):
+        if not np.isfinite(action).all():
             raise ValueError(f"action must be finite, got {action}")
-        action = np.clip(action, -1.0, 1.0)
+        action = action.clip(-1.0, 1.0)
         s, u = self._state, self._u
         u[U_HIP:U_TRAILING_ANKLE + 1] = action * self._torque_scale
         u[U_PUSH_X] = self.task.push_force(self._time, self.np_random)
-        x_before, work_before = self._hip_x(), s[WORK]
+        x_before, work_before = self._readout[HIP_X], s[WORK]
         wk.walker_step(s, u, self._p, self.dt, MAX_SUBSTEP)
         if s[wk.HEEL_STRUCK] and s[wk.MODE] == wk.SINGLE and self.task.stop_at_heel_strike(self.np_random):
             wk.come_to_rest(s)
         self._time += self.dt
+        walker_readout(s, u, self._p, self._readout)
         fallen = s[wk.MODE] == wk.FALLEN
-        outcome = StepOutcome(dx=self._hip_x() - x_before, dt=self.dt, positive_work=s[WORK] - work_before,
+        outcome = StepOutcome(dx=self._readout[HIP_X] - x_before, dt=self.dt, positive_work=s[WORK] - work_before,
                               action=action, fallen=fallen)
         terms = self.task.reward_terms(outcome)
         reward = float(sum(terms.values()))
@@ -204,7 +299,7 @@ class CompassGaitEnv(gym.Env):
         feet = [None, None]
         ankles[stance_leg], ankles[1 - stance_leg] = stance_ankle, swing_ankle
         feet[stance_leg], feet[1 - stance_leg] = stance_foot, swing_foot
-        zmp, _ = wk.contact_summary(s, self._u, self._p)
+        zmp = self._readout[ZMP]
         return self._renderer.draw(self.params.slope, hip, tuple(ankles), tuple(feet), stance_leg, zmp,
                                    s[wk.STANCE_X])
 
@@ -222,7 +317,7 @@ class CompassGaitEnv(gym.Env):
     def episode_summary(self) -> EpisodeSummary:
         s = self._state
         return EpisodeSummary(fallen=bool(s[wk.MODE] == wk.FALLEN), steps_taken=int(s[wk.STEPS]),
-                              at_rest=bool(s[wk.MODE] == wk.REST), distance=self._hip_x() - self._start_x,
+                              at_rest=bool(s[wk.MODE] == wk.REST), distance=self._readout[HIP_X] - self._start_x,
                               duration=self._time)
 
     def _validated_init_state(self, init_state) -> np.ndarray:
@@ -233,62 +328,13 @@ class CompassGaitEnv(gym.Env):
             raise ValueError(f"init_state leg angles must lie in (-π/2, π/2), got {state[:2]}")
         return state
 
-    def _initial_walker_state(self, start: Start) -> np.ndarray:
-        s = wk.new_walker_state()
-        if start.gait_state is not None:
-            s[GAIT_STATE] = start.gait_state
-            at_rest = start.gait_state[2] == 0.0 and start.gait_state[3] == 0.0 and \
-                start.gait_state[1] == -start.gait_state[0]
-            s[wk.MODE] = wk.REST if at_rest else wk.SINGLE
-        else:
-            s[TH_ST], s[TH_SW] = -start.rest_half_angle, start.rest_half_angle
-            s[wk.MODE] = wk.REST
-        # Before the first heel strike the "last post-impact state" is the start.
-        s[wk.POST_IMPACT:wk.POST_IMPACT + 4] = s[GAIT_STATE]
-        return s
-
-    def _cost_of_transport(self, work: float, distance: float) -> float:
-        """Mechanical cost of transport: positive work / (weight × distance); inf if work was done standing still."""
-        if distance > 0.0:
-            return work / (self.task.weight_length / self.params.leg_length * distance)
-        return 0.0 if work == 0.0 else math.inf
-
-    def _hip_x(self) -> float:
-        s = self._state
-        return s[wk.STANCE_X] + self.params.leg_length * math.sin(s[TH_ST])
-
     def _observation(self) -> np.ndarray:
-        s = self._state
-        mode = s[wk.MODE]
-        return np.array([s[TH_ST], s[TH_SW], s[DTH_ST], s[DTH_SW], s[BETA], s[DBETA],
-                         1.0 if mode == wk.REST or mode == wk.PUSH_OFF else 0.0,
-                         1.0 if mode == wk.PUSH_OFF else 0.0])
+        return self._readout[:N_OBS].copy()
 
     def _info(self, terms: dict[str, float]) -> dict[str, Any]:
-        s = self._state
-        mode = int(s[wk.MODE])
-        zmp, zmp_in_support = wk.contact_summary(s, self._u, self._p)
-        distance = self._hip_x() - self._start_x
-        work = s[WORK]
-        info = {
-            "x_position": self._hip_x(),
-            "x_velocity": self.params.leg_length * math.cos(s[TH_ST]) * s[DTH_ST],
-            "distance": distance,
-            "steps_taken": int(s[wk.STEPS]),
-            "heel_strike": bool(s[wk.HEEL_STRUCK]),
-            "post_impact_state": s[wk.POST_IMPACT:wk.POST_IMPACT + 4].copy(),
-            "phase": PHASE_NAMES[mode],
-            "zmp": zmp,
-            "zmp_in_support": bool(zmp_in_support),
-            "slip": bool(s[wk.SLIPPED]),
-            "fallen": mode == wk.FALLEN,
-            "fall_reason": wk.FALL_REASONS[int(s[wk.FALL_REASON])],
-            "positive_work": work,
-            "cot": self._cost_of_transport(work, distance),
-        }
-        for name, value in terms.items():
-            info["reward_" + name] = value
-        # Every step says whether the episode would count as a success if it ended now, so that the value read at
-        # the last step (as SB3's EvalCallback does) is right whether the episode terminated or was truncated.
-        info["is_success"] = self.task.is_success(self.episode_summary())
+        info = walker_info(self.task, self.params, self._state, self._readout, self._start_x, self._time, terms)
+        # Plain Python numbers, as the contract's types say (the task's numpy scalars would not serialise as JSON).
+        for name in terms:
+            info["reward_" + name] = float(info["reward_" + name])
+        info["is_success"] = bool(info["is_success"])
         return info

@@ -1,0 +1,64 @@
+"""Batches of walkers: ``walker_step`` over the rows of a 2-D walker array, in parallel, and the walker's readout.
+
+A batch is ``S[n, N_WALKER]`` (each row a walker array of ``biped_envs.models.walker``) with inputs ``U[n, N_INPUT]``
+held over the control step; every walker shares the parameters ``p``. The rows are independent, so the loop is a
+numba ``prange`` over them and each row meets its own hybrid events exactly as ``walker_step`` alone would: a
+batch of one and ``walker_step`` are the same code, which is how the single env and the batched env share one
+implementation of the physics.
+
+The readout is what an env reports about a walker after a step, computed by the kernels so that both envs read the
+same numbers: the observation (``N_OBS`` columns, the layout of ``CompassGaitEnv``'s observation space), the hip's
+position and velocity along the ground, and the centre of pressure (``walker.contact_summary``).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit, prange
+
+from biped_envs.models import walker as wk
+from biped_envs.models.compass_gait import BETA, DBETA, DTH_ST, DTH_SW, TH_ST, TH_SW
+from biped_envs.models.params import LEG_LENGTH
+
+# Columns of the readout: the observation first.
+N_OBS = 8
+HIP_X = 8  # hip position along the ground (m)
+HIP_VX = 9  # hip velocity along the ground (m/s)
+ZMP = 10  # centre of pressure relative to the stance ankle (m)
+ZMP_IN_SUPPORT = 11  # 1.0 if it lies inside the support polygon
+N_READOUT = 12
+
+
+@njit(cache=True)
+def walker_readout(s, u, p, out):
+    """Fill ``out`` (``N_READOUT``) with the readout of the walker array ``s`` under the last inputs ``u``."""
+    mode = s[wk.MODE]
+    out[0] = s[TH_ST]
+    out[1] = s[TH_SW]
+    out[2] = s[DTH_ST]
+    out[3] = s[DTH_SW]
+    out[4] = s[BETA]
+    out[5] = s[DBETA]
+    out[6] = 1.0 if mode == wk.REST or mode == wk.PUSH_OFF else 0.0
+    out[7] = 1.0 if mode == wk.PUSH_OFF else 0.0
+    L = p[LEG_LENGTH]
+    out[HIP_X] = s[wk.STANCE_X] + L * math.sin(s[TH_ST])
+    out[HIP_VX] = L * math.cos(s[TH_ST]) * s[DTH_ST]
+    zmp, inside = wk.contact_summary(s, u, p)
+    out[ZMP] = zmp
+    out[ZMP_IN_SUPPORT] = 1.0 if inside else 0.0
+
+
+@njit(parallel=True, cache=True)
+def step_walkers(S, U, p, dt, max_substep):
+    """``walker_step`` on every row of ``S`` (in place) under the inputs of the same row of ``U``."""
+    for i in prange(S.shape[0]):
+        wk.walker_step(S[i], U[i], p, dt, max_substep)
+
+
+@njit(parallel=True, cache=True)
+def read_walkers(S, U, p, R):
+    """``walker_readout`` of every row of ``S`` into the same row of ``R`` (``n × N_READOUT``)."""
+    for i in prange(S.shape[0]):
+        walker_readout(S[i], U[i], p, R[i])
