@@ -1,59 +1,65 @@
-"""The command line of biped-envs. With no arguments it runs the main demo on the embedded default.
+"""The command line of biped-envs: train PPO on a biped_envs env, or (with no arguments) run the main demo.
 
-    python train.py            # the demo: roll out the analytic walkers and print their metrics
+    python train.py                                            # demo: short PPO training, then rules vs PPO
+    python train.py --env biped_envs/CompassGaitWalk-v0 --algo ppo --timesteps 1e6 --seed 0
+    python train.py --env biped_envs/CompassGaitRecover-v0 --env-kwargs '{"push_force_range": [40, 40]}'
+    python train.py --out runs/my_run --resume                 # continue an interrupted run
+
+Hyperparameters come from agents/hyperparams/<algo>.yml; runs go to runs/<env>_<algo>_seed<seed>/ unless --out.
+Evaluate and compare with ``python -m agents.evaluate`` (see its --help).
 """
 
 from __future__ import annotations
 
 import argparse
-import math
+import json
+import time
+from pathlib import Path
 
-import gymnasium as gym
-import numpy as np
+from agents.evaluate import evaluate
+from agents.train import train
 
-import biped_envs  # noqa: F401  (registers the envs)
-from biped_envs import analysis
-from biped_envs.models.params import CompassGaitParams
-from biped_envs.tasks import THESIS_PASSIVE_STATE
-
-DEMO_ENVS = ["biped_envs/CompassGaitPassive-v0", "biped_envs/CompassGaitWalk-v0",
-             "biped_envs/CompassGaitStart-v0", "biped_envs/CompassGaitRecover-v0"]
-
-
-def rollout(env_id: str, seed: int) -> dict:
-    env = gym.make(env_id)
-    env.reset(seed=seed)
-    total = 0.0
-    while True:
-        _, reward, terminated, truncated, info = env.step(np.zeros(env.action_space.shape, dtype=np.float32))
-        total += reward
-        if terminated or truncated:
-            break
-    env.close()
-    return {"return": total, "steps": info["steps_taken"], "distance": info["distance"],
-            "fall": info["fall_reason"] or "-", "success": info["is_success"]}
+DEMO_ENV = "biped_envs/CompassGaitWalk-v0"
+DEMO_TIMESTEPS = 100_000
+DEMO_OUT = Path("runs/demo")
 
 
 def demo() -> None:
-    params = CompassGaitParams(slope=math.radians(3.0))
-    fixed = analysis.find_fixed_point(analysis.compass_gait_stepper(params),
-                                      analysis.state_to_section(np.array(THESIS_PASSIVE_STATE)))
-    print("Passive compass gait on a 3° slope (thesis ch. 3.5):")
-    print(f"  limit cycle (θ_st, θ̇_st, θ̇_sw) = {np.round(fixed.point, 6)}, residual {fixed.residual:.1e}")
-    print(f"  step-map eigenvalue moduli {np.round(np.abs(fixed.eigenvalues), 4)} -> "
-          f"{'stable' if fixed.stable else 'unstable'}")
-    print("\nZero-torque rollouts (seed 0) of every analytic env:")
-    print(f"  {'env':38s} {'return':>8s} {'steps':>6s} {'distance':>9s} {'fall':>10s} {'success':>8s}")
-    for env_id in DEMO_ENVS:
-        r = rollout(env_id, seed=0)
-        print(f"  {env_id:38s} {r['return']:8.1f} {r['steps']:6d} {r['distance']:9.2f} {r['fall']:>10s} "
-              f"{str(r['success']):>8s}")
+    """The embedded default: train PPO briefly on level-ground walking, then compare it with the thesis' rules."""
+    started = time.time()
+    print(f"Training PPO on {DEMO_ENV} for {DEMO_TIMESTEPS} timesteps (a short demo; see docs/results.md for "
+          "the full experiment)...")
+    run = train(DEMO_ENV, timesteps=DEMO_TIMESTEPS, seed=0, out=DEMO_OUT / "ppo_seed0", eval_freq=20_000,
+                eval_episodes=5, checkpoint_freq=20_000, progress_bar=True)
+    print(f"trained in {time.time() - started:.0f} s; comparing with the rules on the same seeds...")
+    report = evaluate(DEMO_ENV, ["rule:thesis", "rule:virtual_gravity", f"ppo:{run}"], episodes=10,
+                      out=DEMO_OUT / "eval", video=True)
+    table = [line for line in (report / "report.md").read_text().splitlines() if line.startswith("|")]
+    print("\n".join(table[:5]))
+    print(f"\nreport, plots and videos in {report}/ ({time.time() - started:.0f} s in all)")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.parse_args()
-    demo()
+    parser.add_argument("--env", help="env ID (omit every argument for the demo)")
+    parser.add_argument("--algo", default="ppo")
+    parser.add_argument("--timesteps", type=float, default=None, help="default: the YAML's n_timesteps")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--env-kwargs", type=json.loads, default={}, help="JSON dict passed to gym.make")
+    parser.add_argument("--n-envs", type=int, default=None, help="default: the YAML's n_envs")
+    parser.add_argument("--vec", default="dummy", help="dummy, subproc or batched (native analytic batch)")
+    parser.add_argument("--out", type=Path, default=None, help="run folder")
+    parser.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    args = parser.parse_args()
+    if args.env is None and not args.resume:
+        demo()
+        return
+    if args.resume and args.out is None:
+        parser.error("--resume needs --out (the run folder)")
+    run = train(args.env or "", args.algo, args.timesteps, args.seed, args.env_kwargs, args.n_envs, args.out,
+                resume=args.resume, progress_bar=not args.no_progress, vec=args.vec)
+    print(f"run folder: {run}")
 
 
 if __name__ == "__main__":

@@ -1,0 +1,89 @@
+"""Training, resuming and evaluating: fast versions of what train.py and agents.evaluate do."""
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+
+import biped_envs  # noqa: F401
+from agents.config import hyperparams_for, load_all
+from agents.evaluate import evaluate
+from agents.policies import load_ppo, parse_policy
+from agents.train import train
+
+ENV = "biped_envs/CompassGaitWalk-v0"
+TINY = {"n_steps": 64, "batch_size": 64, "n_epochs": 1}
+
+
+def tiny_hyperparams():
+    params = hyperparams_for(ENV)
+    params.update(TINY)
+    params["n_envs"] = 2
+    return params
+
+
+def test_hyperparameters_cover_every_registered_env():
+    entries = load_all("ppo")
+    ours = [env_id for env_id in gym.registry if env_id.startswith("biped_envs/")]
+    assert ours and not [env_id for env_id in ours if env_id not in entries]
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs") / "walk"
+    train(ENV, timesteps=256, seed=0, out=out, eval_freq=128, eval_episodes=1, checkpoint_freq=128,
+          hyperparams=tiny_hyperparams())
+    return out
+
+
+def test_training_writes_a_complete_run_folder(tiny_run):
+    for name in ("config.yml", "model.zip", "vecnormalize.pkl", "best_model.zip", "best_vecnormalize.pkl",
+                 "wallclock.csv", "eval/evaluations.npz", "checkpoints/latest.json", "monitor/0.monitor.csv"):
+        assert (tiny_run / name).exists(), name
+    assert list((tiny_run / "tb").iterdir())
+    config = yaml.safe_load((tiny_run / "config.yml").read_text())
+    assert config["env_id"] == ENV and config["timesteps"] == 256
+    assert not list(tiny_run.rglob("*.tmp"))  # atomic writes leave no partial files
+
+
+def test_resume_continues_from_the_checkpoint_and_keeps_the_logs(tiny_run):
+    monitor_before = (tiny_run / "monitor" / "0.monitor.csv").read_text()
+    train(ENV, timesteps=512, out=tiny_run, resume=True, eval_freq=128, eval_episodes=1, checkpoint_freq=128)
+    latest = json.loads((tiny_run / "checkpoints" / "latest.json").read_text())
+    assert latest["timesteps"] == 512
+    assert (tiny_run / "monitor" / "0.monitor.csv").read_text().startswith(monitor_before)
+    clock = np.loadtxt(tiny_run / "wallclock.csv", delimiter=",", skiprows=1, ndmin=2)
+    assert clock[-1, 0] == 512 and np.all(np.diff(clock[:, 1]) >= 0)
+    assert len(list((tiny_run / "tb").iterdir())) == 1  # the same TensorBoard run goes on
+
+
+def test_saved_policy_predicts_valid_actions(tiny_run):
+    env = gym.make(ENV)
+    obs, _ = env.reset(seed=0)
+    action, _ = load_ppo(tiny_run).predict(obs)
+    assert env.action_space.contains(action)
+
+
+def test_evaluation_runs_rules_and_ppo_and_writes_every_output(tiny_run, tmp_path):
+    out = evaluate("biped_envs/CompassGaitRecover-v0", ["rule:thesis", f"ppo:{tiny_run}"], episodes=2,
+                   out=tmp_path, push_forces=[0.0, 40.0], push_episodes=1)
+    for name in ("report.md", "episodes.csv", "summary.csv", "success_vs_push.csv", "time_to_rule_success.csv",
+                 "learning_curves.png", "success_vs_push.png", "phase_portraits.png", "zmp_traces.png",
+                 "rule_thesis.mp4"):
+        assert (out / name).exists() and (out / name).stat().st_size > 0, name
+    assert len(list(out.glob("*.mp4"))) == 2
+    report = (out / "report.md").read_text()
+    assert "rule:thesis" in report and "ppo:" in report
+
+
+def test_policy_specs_are_validated():
+    with pytest.raises(ValueError, match="rule"):
+        parse_policy("rule:nope")
+    with pytest.raises(ValueError, match="run folder or a .zip"):
+        parse_policy("ppo:/nonexistent/run")
+    with pytest.raises(ValueError, match="no model"):
+        parse_policy("ppo:/nonexistent/model.zip")
+    with pytest.raises(ValueError, match="policy"):
+        parse_policy("sac:x")
