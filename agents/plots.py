@@ -46,12 +46,19 @@ def success_vs_push(rows: list[dict], path: Path) -> None:
     _save(fig, path)
 
 
+def _break_at_impacts(angle, rate):
+    """NaN between samples where the legs swapped roles, so the plot does not draw the jump as a line."""
+    angle, rate = np.asarray(angle, dtype=float), np.asarray(rate, dtype=float)
+    jumps = np.nonzero(np.abs(np.diff(angle)) > 0.1)[0] + 1
+    return np.insert(angle, jumps, np.nan), np.insert(rate, jumps, np.nan)
+
+
 def phase_portraits(traces: dict[str, dict], path: Path) -> None:
-    """θ_st against θ̇_st over one episode: a closed loop is a limit cycle; steps jump at heel strikes."""
+    """Leg angle against rate over one episode, stance and swing phases: a closed orbit is a limit cycle."""
     fig, axes = plt.subplots(1, max(1, len(traces)), figsize=(3.6 * max(1, len(traces)), 3.4), squeeze=False)
     for ax, (label, trace) in zip(axes[0], traces.items()):
-        ax.plot(trace["theta_st"], trace["dtheta_st"], lw=0.8, label="stance")
-        ax.plot(trace["theta_sw"], trace["dtheta_sw"], lw=0.8, label="swing")
+        ax.plot(*_break_at_impacts(trace["theta_st"], trace["dtheta_st"]), lw=0.8, label="stance")
+        ax.plot(*_break_at_impacts(trace["theta_sw"], trace["dtheta_sw"]), lw=0.8, label="swing")
         ax.set_title(label, fontsize=9)
         ax.set_xlabel("θ (rad)")
         ax.set_ylabel("θ̇ (rad/s)")
