@@ -121,6 +121,19 @@ def ankle_torque_inside_foot(view: ModelView, hip: float, wanted: float, margin:
     return float(np.clip(wanted, lower, upper))
 
 
+class SwingLaw:
+    """Rule 2's hip servo: a PD on the swing leg's angle towards ``target`` (−``step_angle``, ahead, by default)."""
+
+    def __init__(self, step_angle: float, hip_stiffness: float, hip_damping: float) -> None:
+        self.step_angle = check_range("step_angle", step_angle, 0.0, 1.2, low_open=True)
+        self.hip_stiffness = check_range("hip_stiffness", hip_stiffness, 0.0, 1e5)
+        self.hip_damping = check_range("hip_damping", hip_damping, 0.0, 1e5)
+
+    def torque(self, obs: np.ndarray, target: float | None = None) -> float:
+        target = -self.step_angle if target is None else target
+        return self.hip_stiffness * (target - obs[OBS_TH_SW]) - self.hip_damping * obs[OBS_DTH_SW]
+
+
 class AnklePushOffPolicy(RulePolicy):
     """Rule 1 alone: push off from rest, then apply no torque."""
 
@@ -149,22 +162,17 @@ class SwingLegForwardPolicy(RulePolicy):
         super().__init__(env)
         self.view = ModelView(self.params)
         self.push = PushOffLaw(self.view, ankle_rate, rate_gain, friction_margin)
-        self.step_angle = check_range("step_angle", step_angle, 0.0, 1.2, low_open=True)
-        self.hip_stiffness = check_range("hip_stiffness", hip_stiffness, 0.0, 1e5)
-        self.hip_damping = check_range("hip_damping", hip_damping, 0.0, 1e5)
+        self.swing = SwingLaw(step_angle, hip_stiffness, hip_damping)
         self.ankle_damping = check_range("ankle_damping", ankle_damping, 0.0, 1e5)
-
-    def swing_hip_torque(self, obs: np.ndarray) -> float:
-        return self.hip_stiffness * (-self.step_angle - obs[OBS_TH_SW]) - self.hip_damping * obs[OBS_DTH_SW]
 
     def torques(self, obs: np.ndarray) -> np.ndarray:
         phase = self.view.load(obs)
         if phase == SINGLE:
-            hip = self.swing_hip_torque(obs)
+            hip = self.swing.torque(obs)
             ankle = ankle_torque_inside_foot(self.view, hip, -self.ankle_damping * obs[OBS_DTH_ST])
             return np.array([hip, ankle, 0.0])
         if self.push.finished(obs):
-            hip = self.swing_hip_torque(obs)
+            hip = self.swing.torque(obs)
             lift = toe_lift_torque(self.view, hip, 0.0) if phase != REST else 0.0
             return np.array([hip, 0.0, lift])
         return np.array([0.0, 0.0, self.push.rear_ankle_torque(obs, phase)])

@@ -6,10 +6,12 @@ Phases, read from the observation alone:
   (guideline: the rear foot behind the centre of mass, support then shifts to the front leg). In a stance
   narrower than the toe the onset of a push-off would lift the front foot instead; there the front ankle shifts
   the weight onto the front foot (guideline 4) and the rear leg lifts at once.
-- **lift-off**: the rear toe is lifted (a small dorsiflexing torque) and the hip starts the swing (rule 2).
+- **lift-off**: the rear toe is lifted (the dorsiflexing torque that unloads it, from the model) and the hip
+  starts the swing (rule 2), its torque shrunk until the front foot's reaction is inside its friction cone.
 - **single support**: rule 2 — the hip servoes the swing leg quickly to −``step_angle`` so that it lands before the
-  hip falls (to +``step_angle``, behind, when the walker can no longer vault its stance foot and rolls back); the stance ankle regulates the walker's mechanical energy towards ``target_energy`` (pushing while it
-  is short of it, damping the fall while above it, the damper of rule 2), always inside the foot's ZMP limits.
+  hip falls (to +``step_angle``, behind, when the walker can no longer vault its stance foot and rolls back); the
+  stance ankle regulates the walker's mechanical energy towards ``target_energy`` (pushing while it is short of
+  it, damping the fall while above it: the damper of rule 2), always inside the foot's ZMP limits.
 - **stopped** (a full stop or a backward fall ends on two flat feet): back to rule 1 — the walker restarts.
 
 The energy target defaults to the post-impact energy of the 4° virtual-slope gait of ch. 4.2.1, a gait the walker
@@ -26,6 +28,7 @@ from rule_baselines.base import OBS_DTH_ST, OBS_DTH_SW, OBS_TH_ST, OBS_TH_SW, Ru
 from rule_baselines.model_view import PUSH_OFF, REST, SINGLE, ModelView
 from rule_baselines.push_off import (
     PushOffLaw,
+    SwingLaw,
     ankle_torque_inside_foot,
     hip_torque_inside_cone,
     toe_lift_torque,
@@ -42,9 +45,7 @@ class ThesisPolicy(RulePolicy):
         super().__init__(env)
         self.view = ModelView(self.params)
         self.push = PushOffLaw(self.view, ankle_rate, rate_gain, friction_margin)
-        self.step_angle = check_range("step_angle", step_angle, 0.0, 1.2, low_open=True)
-        self.hip_stiffness = check_range("hip_stiffness", hip_stiffness, 0.0, 1e5)
-        self.hip_damping = check_range("hip_damping", hip_damping, 0.0, 1e5)
+        self.swing = SwingLaw(step_angle, hip_stiffness, hip_damping)
         self.energy_gain = check_range("energy_gain", energy_gain, 0.0, 1e4)
         self.zmp_margin = check_range("zmp_margin", zmp_margin, 0.0, 1.0, low_open=True)
         if target_energy is None:
@@ -61,10 +62,10 @@ class ThesisPolicy(RulePolicy):
         """Rule 2 puts the swing foot where the walker is falling: ahead, unless it cannot vault its stance foot
         any more and rolls back — then behind, so that it lands on both feet and restarts (our extension)."""
         rolling_back = obs[OBS_TH_ST] < 0.0 and self.view.energy() < self.view.vault_energy()
-        return self.step_angle if rolling_back else -self.step_angle
+        return self.swing.step_angle if rolling_back else -self.swing.step_angle
 
     def swing_hip_torque(self, obs: np.ndarray) -> float:
-        return self.hip_stiffness * (self.swing_target(obs) - obs[OBS_TH_SW]) - self.hip_damping * obs[OBS_DTH_SW]
+        return self.swing.torque(obs, self.swing_target(obs))
 
     def torques(self, obs: np.ndarray) -> np.ndarray:
         phase = self.view.load(obs)
