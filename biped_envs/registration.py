@@ -20,6 +20,8 @@ def register_envs() -> None:
         register(
             id=env_id,
             entry_point="biped_envs.envs.compass_gait:CompassGaitEnv",
+            # gym.make_vec(env_id, num_envs=n) builds the batched env: one kernel steps all n walkers.
+            vector_entry_point="biped_envs.vector:CompassGaitVectorEnv",
             kwargs={"task": task},
             max_episode_steps=max_steps,
         )

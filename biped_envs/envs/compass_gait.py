@@ -71,6 +71,11 @@ def _columns(array: np.ndarray):
     return array.tolist() if array.ndim == 1 else array.T
 
 
+def _own(value):
+    """A value of its own: a batch's columns are views of the walker arrays, which the next step overwrites."""
+    return value.copy() if isinstance(value, np.ndarray) else value
+
+
 def _codes(value):
     """A stored integer code (mode, fall reason, count) as an int, or an integer array for a batch."""
     return value.astype(np.intp) if isinstance(value, np.ndarray) else int(value)
@@ -100,16 +105,16 @@ def walker_info(task: Task, params: CompassGaitParams, state: np.ndarray, readou
     s, r = _columns(state), _columns(readout)
     mode = _codes(s[wk.MODE])
     distance = r[HIP_X] - start_x
-    work = s[WORK]
+    work = _own(s[WORK])
     info = {
-        "x_position": r[HIP_X],
-        "x_velocity": r[HIP_VX],
+        "x_position": _own(r[HIP_X]),
+        "x_velocity": _own(r[HIP_VX]),
         "distance": distance,
         "steps_taken": _codes(s[wk.STEPS]),
         "heel_strike": s[wk.HEEL_STRUCK] != 0.0,
         "post_impact_state": state[..., wk.POST_IMPACT:wk.POST_IMPACT + 4].copy(),
         "phase": _PHASE_NAMES[mode],
-        "zmp": r[ZMP],
+        "zmp": _own(r[ZMP]),
         "zmp_in_support": r[ZMP_IN_SUPPORT] != 0.0,
         "slip": s[wk.SLIPPED] != 0.0,
         "fallen": mode == wk.FALLEN,

@@ -50,15 +50,47 @@ def walker_readout(s, u, p, out):
     out[ZMP_IN_SUPPORT] = 1.0 if inside else 0.0
 
 
-@njit(parallel=True, cache=True)
+# Below this many rows a batch runs on one thread: waking the worker threads costs more than the rows (and, on a
+# loaded machine, up to milliseconds).
+PARALLEL_MIN_ROWS = 128
+
+
 def step_walkers(S, U, p, dt, max_substep):
     """``walker_step`` on every row of ``S`` (in place) under the inputs of the same row of ``U``."""
+    if S.shape[0] >= PARALLEL_MIN_ROWS:
+        _step_rows_parallel(S, U, p, dt, max_substep)
+    else:
+        _step_rows(S, U, p, dt, max_substep)
+
+
+def read_walkers(S, U, p, R):
+    """``walker_readout`` of every row of ``S`` into the same row of ``R`` (``n × N_READOUT``)."""
+    if S.shape[0] >= PARALLEL_MIN_ROWS:
+        _read_rows_parallel(S, U, p, R)
+    else:
+        _read_rows(S, U, p, R)
+
+
+# The same loops compiled twice (numba decides parallelism per function): threaded, and on the calling thread.
+@njit(parallel=True, cache=True)
+def _step_rows_parallel(S, U, p, dt, max_substep):
     for i in prange(S.shape[0]):
         wk.walker_step(S[i], U[i], p, dt, max_substep)
 
 
+@njit(cache=True)
+def _step_rows(S, U, p, dt, max_substep):
+    for i in range(S.shape[0]):
+        wk.walker_step(S[i], U[i], p, dt, max_substep)
+
+
 @njit(parallel=True, cache=True)
-def read_walkers(S, U, p, R):
-    """``walker_readout`` of every row of ``S`` into the same row of ``R`` (``n × N_READOUT``)."""
+def _read_rows_parallel(S, U, p, R):
     for i in prange(S.shape[0]):
+        walker_readout(S[i], U[i], p, R[i])
+
+
+@njit(cache=True)
+def _read_rows(S, U, p, R):
+    for i in range(S.shape[0]):
         walker_readout(S[i], U[i], p, R[i])

@@ -1,0 +1,235 @@
+"""The batched analytic walkers (biped_envs.vector) and their stable-baselines3 adapter (agents.vec_env)."""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode, SyncVectorEnv
+
+import biped_envs  # noqa: F401  (registers the envs)
+from agents.vec_env import SB3VecEnvAdapter
+from biped_envs import analysis
+from biped_envs.models.params import CompassGaitParams
+from biped_envs.tasks import THESIS_PASSIVE_STATE
+from biped_envs.vector import CompassGaitVectorEnv
+
+ANALYTIC_IDS = [f"biped_envs/CompassGait{task}-v0" for task in ("Passive", "Walk", "Start", "Recover")]
+AGREEMENT_TOL = 1e-10
+
+
+def _actions(rng: np.random.Generator, num_envs: int, scale: float) -> np.ndarray:
+    """Zero torque for the first half of the envs (they keep walking, passively or decaying), random torques of
+    ``scale`` for the others (they fall and reset)."""
+    actions = rng.uniform(-scale, scale, (num_envs, 3))
+    actions[: num_envs // 2] = 0.0
+    return actions.astype(np.float32)
+
+
+def _assert_infos_agree(ours: dict, reference: dict, where: str) -> None:
+    assert set(ours) == set(reference), f"{where}: keys differ: {set(ours) ^ set(reference)}"
+    for key, ref in reference.items():
+        value = ours[key]
+        if key == "final_info":
+            _assert_infos_agree(value, ref, where + " final_info")
+        elif key == "final_obs":
+            for mine, theirs in zip(value, ref):
+                assert (mine is None) == (theirs is None), where
+                if theirs is not None:
+                    assert np.max(np.abs(mine - theirs)) <= AGREEMENT_TOL, where
+        elif ref.dtype == object or ref.dtype == np.bool_ or key.startswith("_"):
+            present = reference.get("_" + key, np.ones(len(ref), dtype=bool))
+            assert np.array_equal(value[present], ref[present]), f"{where}: {key}"
+        else:
+            present = reference.get("_" + key, np.ones(len(ref), dtype=bool))
+            assert value.dtype == ref.dtype, f"{where}: {key} dtype {value.dtype} != {ref.dtype}"
+            assert np.allclose(value[present], ref[present], rtol=0, atol=AGREEMENT_TOL, equal_nan=True), \
+                f"{where}: {key}"
+
+
+@pytest.mark.parametrize("env_id", ANALYTIC_IDS)
+def test_make_vec_builds_the_batched_env_with_same_step_autoreset(env_id):
+    envs = gym.make_vec(env_id, num_envs=5)
+    assert isinstance(envs, CompassGaitVectorEnv)
+    assert envs.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
+    assert envs.max_episode_steps == gym.spec(env_id).max_episode_steps
+    assert envs.action_space.shape == (5, 3) and envs.observation_space.shape == (5, 8)
+    obs, infos = envs.reset(seed=0)
+    assert obs.shape == (5, 8) and envs.observation_space.contains(obs)
+    obs, rewards, terminated, truncated, infos = envs.step(np.zeros((5, 3), dtype=np.float32))
+    assert obs.shape == (5, 8) and rewards.shape == terminated.shape == truncated.shape == (5,)
+
+
+# (env, kwargs, torque scale of the random half, and the least heel strikes and falls the run must go through)
+@pytest.mark.parametrize("env_id, kwargs, scale, min_strikes, min_falls", [
+    ("biped_envs/CompassGaitPassive-v0", {"max_episode_steps": 150}, 1.0, 10, 3),
+    ("biped_envs/CompassGaitWalk-v0", {"max_episode_steps": 100}, 1.0, 3, 10),
+    ("biped_envs/CompassGaitStart-v0", {"max_episode_steps": 80}, 1.0, 5, 5),
+    ("biped_envs/CompassGaitRecover-v0", {"push_interval": 0.3, "stop_probability": 0.3, "max_episode_steps": 150},
+     0.2, 5, 1),
+])
+def test_every_env_of_the_batch_follows_gym_make_with_seed_plus_its_index(env_id, kwargs, scale, min_strikes,
+                                                                          min_falls):
+    num_envs, seed = 6, 11
+    ours = gym.make_vec(env_id, num_envs=num_envs, **kwargs)
+    reference = SyncVectorEnv([lambda: gym.make(env_id, **kwargs) for _ in range(num_envs)],
+                              autoreset_mode=AutoresetMode.SAME_STEP)
+    obs, infos = ours.reset(seed=seed)
+    ref_obs, ref_infos = reference.reset(seed=seed)
+    assert np.max(np.abs(obs - ref_obs)) <= AGREEMENT_TOL
+    _assert_infos_agree(infos, ref_infos, "reset")
+    rng = np.random.default_rng(0)
+    heel_strikes = falls = resets = 0
+    for t in range(300):
+        actions = _actions(rng, num_envs, scale)
+        step, ref_step = ours.step(actions), reference.step(actions)
+        assert np.max(np.abs(step[0] - ref_step[0])) <= AGREEMENT_TOL, f"obs at step {t}"
+        assert np.max(np.abs(step[1] - ref_step[1])) <= AGREEMENT_TOL, f"reward at step {t}"
+        assert np.array_equal(step[2], ref_step[2]) and np.array_equal(step[3], ref_step[3]), f"ends at step {t}"
+        _assert_infos_agree(step[4], ref_step[4], f"step {t}")
+        heel_strikes += int(step[4]["heel_strike"].sum())
+        falls += int(step[2].sum())
+        resets += int((step[2] | step[3]).sum())
+    # The comparison went through the events it is meant to check.
+    assert heel_strikes >= min_strikes and falls >= min_falls and resets > falls
+
+
+def test_heel_strikes_are_located_per_env_on_the_step_map():
+    """Passive walkers from different states, batched: each env's post-impact states are its own step map's."""
+    params = CompassGaitParams(slope=math.radians(3.0))
+    stepper = analysis.compass_gait_stepper(params)
+    base = np.array(THESIS_PASSIVE_STATE)
+    starts = np.array([base + [d, -d, 0.0, 0.0] for d in (-0.004, 0.0, 0.003, 0.006)])
+    envs = gym.make_vec("biped_envs/CompassGaitPassive-v0", num_envs=len(starts))
+    envs.reset(seed=0, options={"init_state": starts})
+    sections = [analysis.state_to_section(start) for start in starts]
+    strikes = np.zeros(len(starts), dtype=int)
+    for _ in range(300):
+        _, _, terminated, _, infos = envs.step(np.zeros((len(starts), 3), dtype=np.float32))
+        assert not terminated.any()
+        for i in np.flatnonzero(infos["heel_strike"]):
+            sections[i] = stepper(sections[i])
+            assert np.allclose(analysis.state_to_section(infos["post_impact_state"][i]), sections[i], rtol=0,
+                               atol=1e-11)
+            strikes[i] += 1
+    assert (strikes >= 4).all()
+
+
+def test_an_ending_env_is_reset_in_the_same_step_with_its_terminal_data_in_final_info():
+    envs = gym.make_vec("biped_envs/CompassGaitWalk-v0", num_envs=3, max_ankle_torque=200.0)
+    obs, _ = envs.reset(seed=4)
+    # Env 1's stance ankle torque is far beyond what its foot can hold: it falls in this step (test_analytic_envs).
+    actions = np.zeros((3, 3), dtype=np.float32)
+    actions[1, 1] = 1.0
+    next_obs, rewards, terminated, truncated, infos = envs.step(actions)
+    assert terminated.tolist() == [False, True, False] and not truncated.any()
+    assert infos["_final_obs"].tolist() == [False, True, False]
+    assert infos["final_obs"][0] is None and infos["final_obs"][1].shape == (8,)
+    final_info = infos["final_info"]
+    assert final_info["_fallen"].tolist() == [False, True, False]
+    assert final_info["fallen"][1] and final_info["fall_reason"][1] == "zmp" and not final_info["is_success"][1]
+    assert final_info["reward_alive"][1] == 0.0
+    # The returned observation and info of env 1 are its next episode's first; its terminal reward is returned.
+    assert infos["steps_taken"][1] == 0 and not infos["fallen"][1] and not infos["_reward_alive"][1]
+    assert not np.array_equal(next_obs[1], infos["final_obs"][1])
+    assert rewards[1] == pytest.approx(final_info["reward_speed"][1] + final_info["reward_energy"][1]
+                                       + final_info["reward_ctrl"][1])
+    _, _, terminated, _, infos = envs.step(np.zeros((3, 3), dtype=np.float32))
+    assert not terminated[1] and infos["steps_taken"][1] == 0 and "final_obs" not in infos
+
+
+def test_truncation_at_max_episode_steps_resets_every_env():
+    envs = gym.make_vec("biped_envs/CompassGaitPassive-v0", num_envs=4, max_episode_steps=20)
+    envs.reset(seed=0)
+    for t in range(20):
+        _, _, terminated, truncated, infos = envs.step(np.zeros((4, 3), dtype=np.float32))
+    assert truncated.all() and not terminated.any()
+    assert infos["final_info"]["is_success"].dtype == np.bool_
+    assert np.all(infos["distance"] == 0.0)  # every env starts over
+
+
+def test_infos_are_per_env_arrays_with_masks():
+    envs = gym.make_vec("biped_envs/CompassGaitRecover-v0", num_envs=7)
+    envs.reset(seed=1)
+    *_, infos = envs.step(np.zeros((7, 3), dtype=np.float32))
+    single = gym.make("biped_envs/CompassGaitRecover-v0")
+    single.reset(seed=1)
+    *_, info = single.step(np.zeros(3, dtype=np.float32))
+    assert set(info) <= set(infos)
+    for key, value in info.items():
+        assert infos["_" + key].all() and len(infos[key]) == 7
+        if isinstance(value, np.ndarray):
+            assert infos[key].shape == (7, *value.shape)
+        elif isinstance(value, str):
+            assert infos[key].dtype == object and isinstance(infos[key][0], str)
+        else:
+            assert infos[key].dtype == np.asarray(value).dtype, key
+
+
+def test_reset_options_set_per_env_states_and_reset_only_the_masked_envs():
+    envs = gym.make_vec("biped_envs/CompassGaitWalk-v0", num_envs=3)
+    starts = np.array([[-0.25, 0.25, 1.0, 0.2], [-0.2, 0.2, 0.0, 0.0], [-0.3, 0.3, 1.1, 0.1]])
+    obs, infos = envs.reset(seed=0, options={"init_state": starts})
+    assert np.array_equal(obs[:, :4], starts)
+    assert infos["phase"].tolist() == ["single", "double", "single"]  # zero rates: standing on both feet
+    for _ in range(5):
+        stepped, *_ = envs.step(np.zeros((3, 3), dtype=np.float32))
+    obs, infos = envs.reset(seed=[None, 5, None], options={"reset_mask": np.array([False, True, False])})
+    assert np.array_equal(obs[[0, 2]], stepped[[0, 2]])
+    single = gym.make("biped_envs/CompassGaitWalk-v0")
+    assert np.array_equal(obs[1], single.reset(seed=5)[0])
+    assert infos["_steps_taken"].tolist() == [False, True, False]
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"num_envs": 0}, "num_envs"),
+    ({"max_episode_steps": 0}, "max_episode_steps"),
+    ({"render_mode": "rgb_array"}, "render"),
+    ({"hip_mass": -1.0}, "hip_mass"),
+    ({"task": "Run"}, "task"),
+])
+def test_bad_arguments_raise_value_error_naming_them(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        CompassGaitVectorEnv(**kwargs)
+
+
+def test_nan_actions_and_bad_init_states_raise_value_error():
+    envs = gym.make_vec("biped_envs/CompassGaitWalk-v0", num_envs=2)
+    with pytest.raises(ValueError, match="init_state"):
+        envs.reset(seed=0, options={"init_state": np.zeros((3, 4))})
+    envs.reset(seed=0)
+    with pytest.raises(ValueError, match="actions"):
+        envs.step(np.array([[0.0, np.nan, 0.0], [0.0, 0.0, 0.0]], dtype=np.float32))
+
+
+def test_sb3_adapter_gives_terminal_observation_and_episode_info():
+    venv = SB3VecEnvAdapter(gym.make_vec("biped_envs/CompassGaitWalk-v0", num_envs=3, max_ankle_torque=200.0))
+    venv.seed(4)
+    venv.reset()
+    actions = np.zeros((3, 3), dtype=np.float32)
+    actions[1, 1] = 1.0
+    obs, rewards, dones, infos = venv.step(actions)
+    assert dones.tolist() == [False, True, False] and rewards.dtype == np.float32
+    assert infos[0] == {} and infos[2] == {}
+    assert infos[1]["terminal_observation"].shape == (8,) and not np.array_equal(infos[1]["terminal_observation"],
+                                                                               obs[1])
+    assert infos[1]["TimeLimit.truncated"] is False and infos[1]["fall_reason"] == "zmp"
+    assert infos[1]["is_success"] is False
+    assert infos[1]["episode"]["l"] == 1 and infos[1]["episode"]["r"] == pytest.approx(float(rewards[1]))
+
+
+def test_sb3_adapter_rejects_next_step_autoreset():
+    envs = SyncVectorEnv([lambda: gym.make("biped_envs/CompassGaitWalk-v0")], autoreset_mode=AutoresetMode.NEXT_STEP)
+    with pytest.raises(ValueError, match="SAME_STEP"):
+        SB3VecEnvAdapter(envs)
+
+
+def test_ppo_learns_through_the_sb3_adapter_under_vec_monitor():
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    venv = VecMonitor(SB3VecEnvAdapter(gym.make_vec("biped_envs/CompassGaitWalk-v0", num_envs=16)))
+    model = PPO("MlpPolicy", venv, n_steps=64, batch_size=256, n_epochs=2, seed=0, device="cpu")
+    model.learn(2048)
+    assert model.num_timesteps >= 2048
+    assert len(model.ep_info_buffer) > 0 and len(model.ep_success_buffer) > 0
