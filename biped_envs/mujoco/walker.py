@@ -477,9 +477,10 @@ class MujocoWalker:
             moment[side] += fz * x
             low[side], high[side] = min(low[side], x), max(high[side], x)
             if not moving[side]:
-                # 6D velocity (rot, lin) of the foot body at its frame origin, world axes
+                # 6D velocity (rot, lin) of the foot body at its centre of mass (mjOBJ_BODY: the inertial
+                # frame, xipos), world axes
                 mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, self._foot_body[side], foot_velocity, 0)
-                omega_y, vx, origin_z = foot_velocity[1], foot_velocity[3], d.xpos[self._foot_body[side], 2]
+                omega_y, vx, origin_z = foot_velocity[1], foot_velocity[3], d.xipos[self._foot_body[side], 2]
                 moving[side] = True
             # slip: the foot's material point at the contact moves at v + ω × (p − o), planar (ω along y)
             slip[side] = max(slip[side], abs(vx + omega_y * (z - origin_z)))
