@@ -247,6 +247,10 @@ class MujocoWalker:
             mujoco.mj_forward(m, d)
         self._previous_swing_height = self._lowest_foot_point(sw)
         self._update_contacts()
+        if swing_foot_rising and theta_sw > theta_st and self.has_feet:
+            # A post-impact state: the trailing foot is leaving the ground (the analytic heel strike's
+            # assumption), so it starts under its levelling servo rather than under the trailing-ankle torque.
+            self._contacts[sw] = _IN_THE_AIR
         self._was_on_ground = [c.in_contact for c in self._contacts]
         self._update_zmp()
 
