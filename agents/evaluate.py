@@ -157,20 +157,23 @@ def evaluate(env_id: str, policies: list[str], episodes: int = 50, out: Path | s
         traces[spec.label] = run_episode(env, spec.build(env), first_seed, record_trace=True).trace
         env.close()
         if spec.kind == "ppo":
-            curves[spec.label] = [c for c in (learning_curve(run) for run in spec.runs) if c is not None]
+            curves[spec.label] = [(run, c) for run, c in ((run, learning_curve(run)) for run in spec.runs)
+                                  if c is not None]
     best_rule = max((r["success"] for r, s in zip(summary_rows, specs) if s.kind == "rule"), default=math.nan)
     reach_rows = []
     for label, run_curves in curves.items():
-        for run_index, curve in enumerate(run_curves):
+        for run_index, (run, curve) in enumerate(run_curves):
             steps, seconds = time_to_reach(curve, best_rule) if math.isfinite(best_rule) else (math.nan, math.nan)
-            reach_rows.append({"policy": label, "run": run_index, "target": best_rule, "timesteps": steps,
-                               "seconds": seconds, "budget_timesteps": float(curve["timesteps"][-1])})
+            reach_rows.append({"policy": label, "run": run_index, "run_path": str(run), "target": best_rule,
+                               "timesteps": steps, "seconds": seconds,
+                               "budget_timesteps": float(curve["timesteps"][-1])})
     push_rows = []
     if push_forces:
         push_rows = success_vs_push(specs, env_id, push_forces, push_episodes, env_kwargs)
         plots.success_vs_push(push_rows, out / "success_vs_push.png")
         _write_csv(out / "success_vs_push.csv", push_rows)
-    plots.learning_curves(curves, {r["policy"]: r["success"] for r, s in zip(summary_rows, specs)
+    plots.learning_curves({label: [c for _, c in runs] for label, runs in curves.items()},
+                          {r["policy"]: r["success"] for r, s in zip(summary_rows, specs)
                                    if s.kind == "rule"}, out / "learning_curves.png")
     plots.phase_portraits(traces, out / "phase_portraits.png")
     plots.zmp_traces(traces, out / "zmp_traces.png")
@@ -222,12 +225,12 @@ def write_markdown(path: Path, env_id, env_kwargs, episodes, first_seed, summary
     if reach_rows:
         lines += ["", "## Time for PPO to reach the best rule's success rate", "",
                   "From EvalCallback's periodic evaluations during training (their own seeds and episode count).",
-                  "", "| policy | seed | target | timesteps | wall time (s) | budget (timesteps) |",
-                  "| --- | --- | --- | --- | --- | --- |"]
+                  "", "| run | target | timesteps | wall time (s) | budget (timesteps) |",
+                  "| --- | --- | --- | --- | --- |"]
         for row in reach_rows:
             steps = "not reached" if not math.isfinite(row["timesteps"]) else f"{row['timesteps']:.0f}"
             wall = "–" if not math.isfinite(row["seconds"]) else f"{row['seconds']:.0f}"
-            lines.append(f"| {row['policy']} | {row['run']} | {row['target']:.2f} | {steps} | {wall} | "
+            lines.append(f"| {row['run_path']} | {row['target']:.2f} | {steps} | {wall} | "
                          f"{row['budget_timesteps']:.0f} |")
     lines += ["", "![learning curves](learning_curves.png)", "", "![phase portraits](phase_portraits.png)", "",
               "![ZMP traces](zmp_traces.png)"]

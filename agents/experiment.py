@@ -84,7 +84,8 @@ def run_experiment(timesteps: float, seeds: list[int], episodes: int, evaluate_o
                 print(f"{env_id} seed {seed}: trained in {training_seconds(agent_dir(env_id, seed)):.0f} s",
                       flush=True)
         timings.setdefault(env_id, {})
-        agents = ",".join(str(agent_dir(env_id, seed)) for seed in seeds if agent_dir(env_id, seed).exists())
+        kept = [seed for seed in seeds if agent_dir(env_id, seed).exists()]
+        agents = ",".join(str(agent_dir(env_id, seed)) for seed in kept)
         policies = TASKS[env_id] + ([f"ppo:{agents}"] if agents else [])
         started = time.time()
         evaluate(env_id, policies, episodes=episodes, out=out / env_id.split("/")[-1].removesuffix("-v0"),
@@ -128,15 +129,15 @@ def write_summary(out: Path, command: str) -> Path:
         for row in _read_csv(folder / "time_to_rule_success.csv"):
             steps = "not reached" if row["timesteps"] in ("", "nan") else f"{float(row['timesteps']):.0f}"
             wall = "–" if row["seconds"] in ("", "nan") else f"{float(row['seconds']):.0f}"
-            total = training_seconds(Path(row["policy"].removeprefix("ppo:").split(",")[int(row["run"])]))
-            reach_lines.append(f"| {folder.name} | {row['run']} | {float(row['target']):.2f} | {steps} | {wall} | "
+            total = training_seconds(Path(row["run_path"]))
+            reach_lines.append(f"| {folder.name} | {Path(row['run_path']).name} | {float(row['target']):.2f} | {steps} | {wall} | "
                                f"{float(row['budget_timesteps']):.0f} | {total:.0f} |")
     if reach_lines:
         lines += ["", "## How long PPO takes to reach the best rule's success rate", "",
                   "Timesteps and training wall time (this machine, 2 cores shared with the evaluation) at the first "
                   "periodic evaluation (10 episodes) whose success rate reached the best rule's; the budget is the "
                   "run's length.", "",
-                  "| task | seed | rule success | timesteps | wall (s) | budget (timesteps) | run wall time (s) |",
+                  "| task | agent | rule success | timesteps | wall (s) | budget (timesteps) | run wall time (s) |",
                   "| --- | --- | --- | --- | --- | --- | --- |"] + reach_lines
     path = out / "README.md"
     path.write_text("\n".join(lines) + "\n")

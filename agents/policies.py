@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import pickle
 from dataclasses import dataclass
 from pathlib import Path
@@ -95,5 +96,6 @@ def parse_policy(spec: str) -> PolicySpec:
         for run in runs:
             if not model_and_stats(run)[0].exists():
                 raise ValueError(f"ppo: no model at {run}")
-        return PolicySpec(label=spec, kind="ppo", target=target, runs=runs)
+        label = spec if len(runs) == 1 else f"ppo:{os.path.commonprefix([str(r) for r in runs])}* ({len(runs)} seeds)"
+        return PolicySpec(label=label, kind="ppo", target=target, runs=runs)
     raise ValueError(f"a policy is 'rule:<name>' or 'ppo:<path>', got {spec!r}")
