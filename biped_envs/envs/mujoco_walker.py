@@ -17,7 +17,6 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.envs.mujoco import MujocoEnv
 
-from biped_envs.envs.compass_gait import cost_of_transport
 from biped_envs.models.params import CompassGaitParams, check_range
 from biped_envs.models.systems import TOE_SLIP_MIN_LOAD
 from biped_envs.mujoco import MujocoWalker, make_params
@@ -265,7 +264,12 @@ class MujocoWalkerEnv(MujocoEnv):
         ground_geoms = ["hip"] + (["torso_mass"] if w.has_torso else [])
         self._hip_geoms = [(m.geom(name).id, float(m.geom_size[m.geom(name).id, 0])) for name in ground_geoms]
         self._slip_load = TOE_SLIP_MIN_LOAD * self.walker_params.total_mass * GRAVITY
-        self._zmp_grace_steps = max(1, math.ceil(ZMP_GRACE_TIME / self.dt - 1e-9))
+        self._zmp_grace_steps = max(1, math.ceil(ZMP_GRACE_TIME / self._control_dt - 1e-9))
+        # Views into MjData, fetched once: each attribute access through the bindings costs about a microsecond.
+        d = self.data
+        self._qpos, self._qvel, self._geom_xpos = d.qpos, d.qvel, d.geom_xpos
+        self._bad_acceleration = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
+        self._torque_limit_list = self._torque_limits.tolist()
 
     def _reset_bookkeeping(self) -> None:
         self._time = 0.0
@@ -311,20 +315,23 @@ class MujocoWalkerEnv(MujocoEnv):
         return self._info({})
 
     def step(self, action):
-        action = np.asarray(action, dtype=np.float64).reshape(self.action_space.shape)
-        if not np.all(np.isfinite(action)):
+        values = np.asarray(action, dtype=np.float64).reshape(self.action_space.shape).tolist()
+        if not math.isfinite(sum(values)):
             raise ValueError(f"action must be finite, got {action}")
-        action = np.clip(action, -1.0, 1.0)
-        w = self.walker
-        torques = (action * self._torque_limits).tolist()
-        knees = {"stance_knee": torques[3], "swing_knee": torques[4]} if w.has_knees else {}
-        torso = {"torso": torques[5]} if w.has_torso else {}
-        w.apply_torques(*torques[:3], **knees, **torso)
-        w.apply_push(float(self.task.push_force(self._time, self.np_random)), self.dt)
+        clipped = [-1.0 if v < -1.0 else (1.0 if v > 1.0 else v) for v in values]
+        torques = [a * limit for a, limit in zip(clipped, self._torque_limit_list)]
+        w, dt = self.walker, self._control_dt
+        if w.has_torso:
+            w.apply_torques(*torques[:3], stance_knee=torques[3], swing_knee=torques[4], torso=torques[5])
+        elif w.has_knees:
+            w.apply_torques(*torques[:3], stance_knee=torques[3], swing_knee=torques[4])
+        else:
+            w.apply_torques(*torques)
+        w.apply_push(float(self.task.push_force(self._time, self.np_random)), dt)
         x_before = self._hip_x()
         was_on_ground = self._on_ground
         w.step()
-        self._time += self.dt
+        self._time += dt
         self._work += w.step_positive_work
         self._heel_struck = w.heel_strike
         if w.heel_strike:
@@ -333,16 +340,17 @@ class MujocoWalkerEnv(MujocoEnv):
             if self.task.stop_at_heel_strike(self.np_random):
                 self._full_stop()
         self._read_contacts()
+        observation = self._observation()
         if not self._fall_reason:
-            self._fall_reason = self._fall(was_on_ground)
+            self._fall_reason = self._fall(was_on_ground, observation)
         fallen = bool(self._fall_reason)
-        outcome = StepOutcome(dx=self._hip_x() - x_before, dt=self.dt, positive_work=w.step_positive_work,
-                              action=action, fallen=fallen)
+        outcome = StepOutcome(dx=self._hip_x() - x_before, dt=dt, positive_work=w.step_positive_work,
+                              action=np.array(clipped), fallen=fallen)
         terms = self.task.reward_terms(outcome)
         reward = float(sum(terms.values()))
         if self.render_mode == "human":
             self.render()
-        return self._observation(), reward, fallen, False, self._info(terms)
+        return observation, reward, fallen, False, self._info(terms)
 
     def close(self) -> None:
         super().close()
@@ -350,7 +358,7 @@ class MujocoWalkerEnv(MujocoEnv):
 
     # --- the walker seen as the analytic walker ---------------------------------------------------------------
     def _hip_x(self) -> float:
-        return self._x_offset + float(self.data.qpos[0])
+        return self._x_offset + float(self._qpos[0])
 
     def _full_stop(self) -> None:
         """A full stop at this heel strike: at rest on both feet at the stance width of the strike, in place."""
@@ -393,8 +401,8 @@ class MujocoWalkerEnv(MujocoEnv):
 
     def _foot_pitch(self, side: int) -> tuple[float, float]:
         """World pitch of a foot (heel raised > 0) and its rate: the sum of the hinge angles down to it."""
-        q, v = self.data.qpos, self.data.qvel
-        return sum(q[i] for i in self._pitch_q[side]), sum(v[i] for i in self._pitch_v[side])
+        q, v = self._qpos, self._qvel
+        return float(sum(q[i] for i in self._pitch_q[side])), float(sum(v[i] for i in self._pitch_v[side]))
 
     def _observation(self) -> np.ndarray:
         w = self.walker
@@ -407,28 +415,26 @@ class MujocoWalkerEnv(MujocoEnv):
         if self._heel_raised:
             obs[7] = 1.0
         if w.has_knees:
-            q, v = self.data.qpos, self.data.qvel
+            q, v = self._qpos, self._qvel
             st, sw = self._stance, 1 - self._stance
-            obs[OBS_STANCE_KNEE], obs[OBS_SWING_KNEE] = q[self._knee_q[st]], q[self._knee_q[sw]]
-            obs[OBS_DSTANCE_KNEE], obs[OBS_DSWING_KNEE] = v[self._knee_v[st]], v[self._knee_v[sw]]
+            obs[8:12] = (q[self._knee_q[st]], q[self._knee_q[sw]], v[self._knee_v[st]], v[self._knee_v[sw]])
         if w.has_torso:
-            q, v = self.data.qpos, self.data.qvel
-            obs[OBS_TORSO] = q[self._torso_q[0]] + q[self._torso_q[1]]
-            obs[OBS_DTORSO] = v[self._torso_v[0]] + v[self._torso_v[1]]
+            q, v = self._qpos, self._qvel
+            (tq, jq), (tv, jv) = self._torso_q, self._torso_v
+            obs[OBS_TORSO], obs[OBS_DTORSO] = q[tq] + q[jq], v[tv] + v[jv]
         return obs
 
-    def _fall(self, was_on_ground: tuple[bool, bool]) -> str:
+    def _fall(self, was_on_ground: tuple[bool, bool], observation: np.ndarray) -> str:
         """The fall reason after a step, ``""`` if the walker is still up (class docstring, Episode End)."""
-        w, d = self.walker, self.data
-        if (not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel)))
-                or d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0):
+        w = self.walker
+        # The observation holds every angle and rate: a NaN or inf anywhere in the state reaches its sum.
+        if not math.isfinite(observation.sum() + self._qpos[0] + self._qpos[1]) or self._bad_acceleration.number:
             return "diverged"
         for geom, radius in self._hip_geoms:
-            if d.geom_xpos[geom, 2] - radius < HIP_GROUND_CLEARANCE:
+            if self._geom_xpos[geom, 2] - radius < HIP_GROUND_CLEARANCE:
                 return "hip_ground"
         stance, trailing = self._contacts
-        sides = (self._stance, 1 - self._stance)
-        for side, contact in zip(sides, self._contacts):
+        for side, contact in zip((self._stance, 1 - self._stance), self._contacts):
             if (contact.in_contact and was_on_ground[side] and contact.normal_force > self._slip_load
                     and contact.slip_speed > SLIP_SPEED):
                 self._slipped = True
@@ -445,7 +451,7 @@ class MujocoWalkerEnv(MujocoEnv):
         return ""
 
     def _at_rest(self) -> bool:
-        vx, vz = self.data.qvel[0], self.data.qvel[1]
+        vx, vz = self._qvel[0], self._qvel[1]
         return self._double and not self._heel_raised and vx * vx + vz * vz < AT_REST_SPEED ** 2
 
     def episode_summary(self) -> EpisodeSummary:
@@ -453,11 +459,18 @@ class MujocoWalkerEnv(MujocoEnv):
                               at_rest=self._at_rest(), distance=self._hip_x() - self._start_x,
                               duration=self._time)
 
+    def _cost_of_transport(self, distance: float) -> float:
+        """docs/conventions.md: positive work / (m_total g · distance); 0 before any work, inf for work without
+        travel. The scalar case of ``biped_envs.envs.compass_gait.cost_of_transport``, six times cheaper."""
+        if distance > 0.0:
+            return self._work * self.walker_params.leg_length / (self.task.weight_length * distance)
+        return 0.0 if self._work == 0.0 else math.inf
+
     def _info(self, terms: dict) -> dict[str, Any]:
         summary = self.episode_summary()
         info = {
             "x_position": self._hip_x(),
-            "x_velocity": float(self.data.qvel[0]),
+            "x_velocity": float(self._qvel[0]),
             "distance": summary.distance,
             "steps_taken": self._steps_taken,
             "heel_strike": self._heel_struck,
@@ -469,8 +482,7 @@ class MujocoWalkerEnv(MujocoEnv):
             "fallen": summary.fallen,
             "fall_reason": self._fall_reason,
             "positive_work": self._work,
-            "cot": float(cost_of_transport(self._work, summary.distance,
-                                           self.task.weight_length / self.walker_params.leg_length)),
+            "cot": self._cost_of_transport(summary.distance),
         }
         for name, value in terms.items():
             info["reward_" + name] = float(value)
