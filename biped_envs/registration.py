@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from gymnasium.envs.registration import register, registry
 
+from biped_envs.envs.mujoco_ids import register_mujoco_envs
+
 ANALYTIC_TASKS = {
     "Passive": 1000,
     "Walk": 1000,
@@ -25,3 +27,4 @@ def register_envs() -> None:
             kwargs={"task": task},
             max_episode_steps=max_steps,
         )
+    register_mujoco_envs()
