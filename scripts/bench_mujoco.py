@@ -1,7 +1,8 @@
 """Step rate of the MuJoCo walker envs against Gymnasium's Walker2d-v5, measured in the same run.
 
 Each env is made with ``gym.make`` (with its default wrappers) and stepped ``--steps`` times with random actions
-(resetting on termination or truncation, as training does); the rate is steps per second of wall time, the best of
+(resetting on termination or truncation, as training does); the rate is steps per second of this process's CPU
+time (``time.process_time``: on a shared machine wall time also counts the waits for a core), the best of
 ``--repeats`` runs (other work on the machine only ever slows a run down), and the ratio is against Walker2d-v5's
 rate, measured the same way, between the same runs.
 
@@ -22,17 +23,17 @@ REFERENCE = "Walker2d-v5"
 
 
 def step_rate(env_id: str, steps: int, seed: int = 0) -> float:
-    """Steps per second of ``gym.make(env_id).step`` under random actions, resets included."""
+    """Steps per CPU second of ``gym.make(env_id).step`` under random actions, resets included."""
     env = gym.make(env_id)
     env.reset(seed=seed)
     env.action_space.seed(seed)
     actions = [env.action_space.sample() for _ in range(steps)]
-    start = time.perf_counter()
+    start = time.process_time()
     for action in actions:
         _, _, terminated, truncated, _ = env.step(action)
         if terminated or truncated:
             env.reset()
-    elapsed = time.perf_counter() - start
+    elapsed = time.process_time() - start
     env.close()
     return steps / elapsed
 
