@@ -4,7 +4,13 @@ Importing the package registers every environment under the ``biped_envs`` names
 ``gymnasium.make("biped_envs/CompassGaitWalk-v0")``.
 """
 
-from biped_envs.registration import register_envs
+import os
+
+# MuJoCo picks its OpenGL backend when it is first imported; without a display only EGL renders offscreen.
+if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
+from biped_envs.registration import register_envs  # noqa: E402  (after the rendering backend is chosen)
 
 __version__ = "0.1.0"
 

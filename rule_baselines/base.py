@@ -25,7 +25,8 @@ class RulePolicy:
     def __init__(self, env) -> None:
         base = env.unwrapped
         self.params: CompassGaitParams = base.params
-        self.torque_limits = np.array([base._max_hip_torque, base._max_ankle_torque, base._max_ankle_torque])
+        # The first three action entries of every walker env are hip, stance ankle, trailing ankle.
+        self.torque_limits = np.asarray(base.torque_limits, dtype=np.float64)[:3]
         self.action_space = env.action_space
         self.observation_space = env.observation_space
 

@@ -315,6 +315,11 @@ class CompassGaitEnv(gym.Env):
 
     # --- helpers ----------------------------------------------------------------------------------------------
     @property
+    def torque_limits(self) -> np.ndarray:
+        """Torque (N·m) of each action entry at ±1: hip, stance ankle, trailing ankle."""
+        return self._torque_scale.copy()
+
+    @property
     def state(self) -> np.ndarray:
         """The complete walker array (see ``biped_envs.models.walker``), a copy."""
         return self._state.copy()

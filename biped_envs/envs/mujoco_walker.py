@@ -215,7 +215,6 @@ class MujocoWalkerEnv(MujocoEnv):
         self._torque_limits = np.array([hip_limit, ankle_limit, ankle_limit, knee_limit, knee_limit,
                                         torso_limit][:N_ACTION[walker]])
         # The rule baselines read these two (rule_baselines/base.py), as they do on CompassGaitEnv.
-        self._max_hip_torque, self._max_ankle_torque = hip_limit, ankle_limit
         self._init_state = None if init_state is None else _validated_init_state(init_state)
         self._pending_init_state = self._init_state
         self._slope = slope
