@@ -90,7 +90,7 @@ class CompassGaitVectorEnv(VectorEnv):
         self.task = self._template.task
         self.params = self._template.params
         self.dt = self._template.dt
-        # The torque limits under the names the single env uses (rule policies read them from either env).
+        # The torque limits under the names the single env has (rule policies read them from either env).
         self._max_hip_torque = self._template._max_hip_torque
         self._max_ankle_torque = self._template._max_ankle_torque
         self.metadata = {**self.metadata, "render_fps": self._template.metadata["render_fps"]}
@@ -175,6 +175,11 @@ class CompassGaitVectorEnv(VectorEnv):
         return None
 
     # --- helpers ----------------------------------------------------------------------------------------------
+    @property
+    def torque_limits(self) -> np.ndarray:
+        """Torque (N·m) of each action entry at ±1: hip, stance ankle, trailing ankle."""
+        return self._torque_scale.copy()
+
     @property
     def states(self) -> np.ndarray:
         """The complete walker arrays ``(num_envs, N_WALKER)`` (see ``biped_envs.models.walker``), a copy."""

@@ -10,6 +10,7 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 import biped_envs  # noqa: F401  (registers the envs)
 from agents.vec_env import SB3VecEnvAdapter
 from biped_envs import analysis
+from biped_envs.models import batch
 from biped_envs.models.params import CompassGaitParams
 from biped_envs.tasks import THESIS_PASSIVE_STATE
 from biped_envs.vector import CompassGaitVectorEnv
@@ -92,6 +93,20 @@ def test_every_env_of_the_batch_follows_gym_make_with_seed_plus_its_index(env_id
         resets += int((step[2] | step[3]).sum())
     # The comparison went through the events it is meant to check.
     assert heel_strikes >= min_strikes and falls >= min_falls and resets > falls
+
+
+def test_a_large_batch_runs_in_chunks_on_threads_with_the_serial_loop_results():
+    num_envs = 2 * batch.PARALLEL_MIN_ROWS
+    envs = gym.make_vec("biped_envs/CompassGaitRecover-v0", num_envs=num_envs)
+    envs.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(30):  # a mix of phases: walking, at rest, just reset
+        envs.step(_actions(rng, num_envs, 0.5))
+    states, inputs, p = envs.unwrapped.states, envs.unwrapped._inputs, envs.unwrapped._p
+    chunked, serial = states.copy(), states.copy()
+    batch.step_walkers(chunked, inputs, p, 0.01, 0.01)
+    batch._step_rows(serial, inputs, p, 0.01, 0.01)
+    assert np.array_equal(chunked, serial, equal_nan=True) and not np.array_equal(chunked, states, equal_nan=True)
 
 
 def test_heel_strikes_are_located_per_env_on_the_step_map():

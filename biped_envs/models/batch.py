@@ -1,10 +1,15 @@
-"""Batches of walkers: ``walker_step`` over the rows of a 2-D walker array, in parallel, and the walker's readout.
+"""Batches of walkers: ``walker_step`` over the rows of a 2-D walker array, on every core, and the walker's readout.
 
 A batch is ``S[n, N_WALKER]`` (each row a walker array of ``biped_envs.models.walker``) with inputs ``U[n, N_INPUT]``
-held over the control step; every walker shares the parameters ``p``. The rows are independent, so the loop is a
-numba ``prange`` over them and each row meets its own hybrid events exactly as ``walker_step`` alone would: a
-batch of one and ``walker_step`` are the same code, which is how the single env and the batched env share one
-implementation of the physics.
+held over the control step; every walker shares the parameters ``p``. The rows are independent, so each row meets
+its own hybrid events exactly as ``walker_step`` alone would: a batch of one and ``walker_step`` are the same code,
+which is how the single env and the batched env share one implementation of the physics.
+
+Parallelism: the rows are cut into a few chunks per thread and each chunk runs the serial numba loop with the GIL
+released, on a pool of ``numba.get_num_threads()`` Python threads. Not numba's ``prange``: its threading layers give
+each thread an equal share up front, so one thread that has to wait for a core holds up the whole step, and the
+OpenMP layer spins meanwhile; on this project's shared 2-core machine a ``prange`` step ran 4x slower than the
+serial loop whenever another job held a core. Chunks taken from a queue go to whichever thread is free.
 
 The readout is what an env reports about a walker after a step, computed by the kernels so that both envs read the
 same numbers: the observation (``N_OBS`` columns, the layout of ``CompassGaitEnv``'s observation space), the hip's
@@ -14,8 +19,11 @@ position and velocity along the ground, and the centre of pressure (``walker.con
 from __future__ import annotations
 
 import math
+from concurrent.futures import ThreadPoolExecutor
 
-from numba import njit, prange
+import numba
+import numpy as np
+from numba import njit
 
 from biped_envs.models import walker as wk
 from biped_envs.models.compass_gait import BETA, DBETA, DTH_ST, DTH_SW, TH_ST, TH_SW
@@ -50,47 +58,47 @@ def walker_readout(s, u, p, out):
     out[ZMP_IN_SUPPORT] = 1.0 if inside else 0.0
 
 
-# Below this many rows a batch runs on one thread: waking the worker threads costs more than the rows (and, on a
-# loaded machine, up to milliseconds).
-PARALLEL_MIN_ROWS = 128
+# Below this many rows a batch runs on the calling thread: handing chunks to the pool costs more than the rows.
+PARALLEL_MIN_ROWS = 256
+CHUNKS_PER_THREAD = 4
+
+_pool: ThreadPoolExecutor | None = None
+_pool_threads = 0
 
 
 def step_walkers(S, U, p, dt, max_substep):
     """``walker_step`` on every row of ``S`` (in place) under the inputs of the same row of ``U``."""
-    if S.shape[0] >= PARALLEL_MIN_ROWS:
-        _step_rows_parallel(S, U, p, dt, max_substep)
-    else:
-        _step_rows(S, U, p, dt, max_substep)
+    _in_chunks(_step_rows, (S, U), (p, dt, max_substep))
 
 
 def read_walkers(S, U, p, R):
     """``walker_readout`` of every row of ``S`` into the same row of ``R`` (``n × N_READOUT``)."""
-    if S.shape[0] >= PARALLEL_MIN_ROWS:
-        _read_rows_parallel(S, U, p, R)
-    else:
-        _read_rows(S, U, p, R)
+    _in_chunks(_read_rows, (S, U, R), (p,))
 
 
-# The same loops compiled twice (numba decides parallelism per function): threaded, and on the calling thread.
-@njit(parallel=True, cache=True)
-def _step_rows_parallel(S, U, p, dt, max_substep):
-    for i in prange(S.shape[0]):
-        wk.walker_step(S[i], U[i], p, dt, max_substep)
+def _in_chunks(kernel, rows: tuple[np.ndarray, ...], shared: tuple) -> None:
+    """``kernel(*rows, *shared)`` over chunks of the rows, on the pool's threads when the batch is large."""
+    global _pool, _pool_threads
+    n, threads = rows[0].shape[0], numba.get_num_threads()
+    if n < PARALLEL_MIN_ROWS or threads == 1:
+        kernel(*rows, *shared)
+        return
+    if _pool is None or _pool_threads != threads:  # numba.set_num_threads changes the pool too
+        _pool, _pool_threads = ThreadPoolExecutor(threads, thread_name_prefix="biped_envs-batch"), threads
+    bounds = np.linspace(0, n, threads * CHUNKS_PER_THREAD + 1).astype(np.intp)
+    chunks = [_pool.submit(kernel, *(array[lo:hi] for array in rows), *shared)
+              for lo, hi in zip(bounds[:-1], bounds[1:])]
+    for chunk in chunks:
+        chunk.result()
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def _step_rows(S, U, p, dt, max_substep):
     for i in range(S.shape[0]):
         wk.walker_step(S[i], U[i], p, dt, max_substep)
 
 
-@njit(parallel=True, cache=True)
-def _read_rows_parallel(S, U, p, R):
-    for i in prange(S.shape[0]):
-        walker_readout(S[i], U[i], p, R[i])
-
-
-@njit(cache=True)
-def _read_rows(S, U, p, R):
+@njit(nogil=True, cache=True)
+def _read_rows(S, U, R, p):
     for i in range(S.shape[0]):
         walker_readout(S[i], U[i], p, R[i])
