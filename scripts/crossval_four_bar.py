@@ -14,13 +14,9 @@ walker is ``MujocoWalker("footed", ankle_from_heel=0.15, foot_mass=0.005)``: the
 default, 0.10 m from the heel, puts the rear toe 0.20 m ahead of the ankle, and at half-angle 0.2 the stance is
 then as narrow as the toe is long: the push-off would lift the front foot at its onset), and feet of 5 g.
 
-Contact. The one change to the MuJoCo walker: the foot contacts' impedance ``solimp`` (0.9, 0.95) instead of the
-envs' (0.99, 0.999). MuJoCo drives a contact's acceleration J q̈ to its reference and omits J̇ q̇, so a foot at the end of a
-leg turning at ω drifts off the ground at ω² L against the regularisation R·N that its normal force N holds it
-with; at the envs' nearly hard contact (R = 3.2e-3 m/s²/N) the front foot, which carries only 5–10 N in this
-push-off, leaves the ground when ω² L ≈ 2 R N, half-way through the phase (printed as "default contact"). A
-softer contact holds it through the phase. The MuJoCo samples are one physics step (2 ms) apart, read after
-``mj_forward`` at the sampled state, so that accelerations and contact forces belong to the same state as the
+Contact. The MuJoCo walker keeps the envs' own contact (``biped_envs.mujoco.models``: impedance 0.9 at the
+surface, which keeps the front foot, carrying only 5–10 N in this push-off, on the ground while its leg turns).
+The MuJoCo samples are one physics step (2 ms) apart, read after ``mj_forward`` at the sampled state, so that accelerations and contact forces belong to the same state as the
 angles.
 """
 
@@ -52,8 +48,6 @@ from biped_envs.mujoco import MujocoWalker
 SAMPLE_DT = 0.002  # s: one MuJoCo physics step
 FOOT_MASS = 0.005  # kg: nearly massless MuJoCo feet
 ANKLE_FROM_HEEL = 0.15  # m: the analytic default, mid-foot
-#: Foot-floor contact impedance (dmin, dmax, width) of the comparison (module docstring, Contact).
-FOUR_BAR_CONTACT_SOLIMP = (0.9, 0.95, 0.001)
 #: Channels of a record, in the order of its ``values`` columns.
 CHANNELS = ("theta_front", "theta_rear", "beta", "ddtheta_front", "ddtheta_rear", "ddbeta",
             "front_rx", "front_ry", "rear_rx", "rear_ry")
@@ -110,16 +104,10 @@ def analytic_push_off(params: CompassGaitParams, half_angle: float, torque: floa
     return PushOffRecord(np.array(times), np.array(rows), end)
 
 
-def four_bar_walker(contact_solimp: tuple | None = FOUR_BAR_CONTACT_SOLIMP) -> MujocoWalker:
-    """The footed MuJoCo walker of the comparison (module docstring); ``contact_solimp`` None keeps the envs'
-    contact."""
-    walker = MujocoWalker("footed", control_dt=SAMPLE_DT, timestep=SAMPLE_DT, ankle_from_heel=ANKLE_FROM_HEEL,
-                          foot_mass=FOOT_MASS)
-    if contact_solimp is not None:
-        m = walker.model
-        for name in ("heel_a", "toe_a", "heel_b", "toe_b", "floor"):
-            m.geom_solimp[m.geom(name).id, :3] = contact_solimp
-    return walker
+def four_bar_walker() -> MujocoWalker:
+    """The footed MuJoCo walker of the comparison (module docstring), with the envs' contact."""
+    return MujocoWalker("footed", control_dt=SAMPLE_DT, timestep=SAMPLE_DT, ankle_from_heel=ANKLE_FROM_HEEL,
+                        foot_mass=FOOT_MASS)
 
 
 def _ground_reactions(walker: MujocoWalker) -> tuple[float, float, float, float]:
@@ -143,11 +131,10 @@ def _ground_reactions(walker: MujocoWalker) -> tuple[float, float, float, float]
     return sums[0, 0], sums[0, 1], sums[1, 0], sums[1, 1]
 
 
-def mujoco_push_off(half_angle: float, torque: float, duration: float,
-                    contact_solimp: tuple | None = FOUR_BAR_CONTACT_SOLIMP) -> PushOffRecord:
+def mujoco_push_off(half_angle: float, torque: float, duration: float) -> PushOffRecord:
     """The footed MuJoCo walker from rest under a constant rear-ankle ``torque`` for ``duration`` s, while both
     feet are on the ground."""
-    walker = four_bar_walker(contact_solimp)
+    walker = four_bar_walker()
     m, d = walker.model, walker.data
     walker.set_rest_pose(half_angle)
     walker.apply_torques(trailing_ankle=torque)
@@ -173,7 +160,7 @@ def mujoco_push_off(half_angle: float, torque: float, duration: float,
 
 #: The comparison of accelerations and reactions leaves out MuJoCo's onset transient (its heel contact unloads
 #: over a few steps and the 5 g rear foot's β̈ rings for about 20 ms) and the last moments of the phase (the front
-#: foot, about to slip in both models, unloads and leaves the ground 4 ms before the analytic slip).
+#: foot, about to slip in both models, unloads and leaves the ground 8 ms before the analytic slip).
 ONSET_TRANSIENT = 0.03  # s
 END_MARGIN = 0.01  # s
 
@@ -282,12 +269,12 @@ def plot_comparison(analytic: PushOffRecord, mujoco_record: PushOffRecord, frict
     plt.close(fig)
 
 
-def run(half_angle: float, torque_factor: float, contact_solimp: tuple | None = FOUR_BAR_CONTACT_SOLIMP):
+def run(half_angle: float, torque_factor: float):
     """Both push-offs of one case: (params, torque, analytic record, MuJoCo record, comparison)."""
     params = CompassGaitParams()
     torque = torque_factor * onset_torque(params, half_angle)
     analytic = analytic_push_off(params, half_angle, torque)
-    mujoco_record = mujoco_push_off(half_angle, torque, analytic.times[-1], contact_solimp)
+    mujoco_record = mujoco_push_off(half_angle, torque, analytic.times[-1])
     return params, torque, analytic, mujoco_record, compare(analytic, mujoco_record, params.friction)
 
 
@@ -301,9 +288,6 @@ def main() -> None:
     print(f"half-angle {args.half_angle} rad, rear-ankle torque {torque:.2f} N·m "
           f"({args.torque_factor} × onset {onset_torque(params, args.half_angle):.2f} N·m)")
     print(comparison_table(analytic, mujoco_record, comparison))
-    *_, default_record, _ = run(args.half_angle, args.torque_factor, contact_solimp=None)
-    print(f"envs' contact (solimp 0.99, 0.999): both feet down until {default_record.times[-1]:.3f} s "
-          f"of the {analytic.times[-1]:.3f} s phase")
     plot_comparison(analytic, mujoco_record, params.friction, args.plot,
                     f"Four-bar push-off from rest (half-angle {args.half_angle} rad, rear ankle "
                     f"{torque:.1f} N·m): analytic vs MuJoCo footed walker")

@@ -42,23 +42,23 @@ def test_the_push_off_torque_is_beyond_the_onset_and_the_analytic_phase_ends_in_
 
 def test_mujoco_stays_in_the_four_bar_through_the_analytic_push_off(case):
     *_, comparison = case
-    assert comparison.phase_fraction >= 0.98  # its front foot lifts 4 ms before the analytic one slips
+    assert comparison.phase_fraction >= 0.98  # its front foot lifts 8 ms before the analytic one slips
 
 
 def test_link_angles_agree_within_two_degrees_over_the_push_off(case):
     *_, comparison = case
-    assert comparison.angle_deg <= 2.0  # measured 0.22°
+    assert comparison.angle_deg <= 2.0  # measured 0.21°, with the envs' own contact
 
 
 def test_angular_accelerations_agree_within_half_a_radian_per_second_squared(case):
-    """Against β̈ growing from 1.6 to 5.0 rad/s²: 15 % of the smallest (measured 0.27 rad/s²)."""
+    """Against β̈ growing from 1.6 to 5.0 rad/s²: 15 % of the smallest (measured 0.26 rad/s²)."""
     *_, comparison = case
     assert comparison.acceleration <= 0.5
 
 
 def test_ground_reactions_and_slip_condition_agree_within_one_and_a_half_percent_of_the_weight(case):
     """MuJoCo's contacts are soft: a foot at the end of a turning leg drifts at ω² L against its regularisation, which
-    moves up to 2 N of load onto the front foot as the legs speed up (measured 1.98 N front, 1.81 N rear, 1.81 N in
+    moves up to 2 N of load onto the front foot as the legs speed up (measured 1.94 N front, 1.78 N rear, 1.78 N in
     the slip condition; 1.5 % of the weight is 2.9 N)."""
     *_, comparison = case
     tolerance = 0.015 * WEIGHT

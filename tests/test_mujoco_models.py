@@ -139,6 +139,18 @@ def test_knee_and_torso_masses_and_lengths_in_the_compiled_model_equal_the_kwarg
     assert m.body_ipos[m.body("torso").id] == pytest.approx([0.0, 0.0, 0.6])
 
 
+@pytest.mark.parametrize("kind", ("footed", "knee", "torso"))
+def test_each_foot_has_the_pitch_inertia_of_its_sole_about_mid_sole(kind):
+    params = make_params(kind)
+    m = build_model(params)
+    for side in "ab":
+        foot = m.body(f"foot_{side}").id
+        assert m.body_ipos[foot][0] == pytest.approx(0.5 * params.foot_length - params.ankle_from_heel)
+        # a uniform box 0.30 m long and 1 cm thick: m (l² + h²) / 12
+        expected = params.foot_mass * (params.foot_length ** 2 + (2 * CONTACT_RADIUS) ** 2) / 12.0
+        assert m.body_inertia[foot][1] == pytest.approx(expected, rel=1e-9)
+
+
 def test_knee_walker_defaults_are_table_6_1():
     p = KneeParams()
     assert p.thigh_mass + p.shank_mass == pytest.approx(0.5)  # leg mass
@@ -177,11 +189,13 @@ def test_hip_position_and_velocity_follow_the_stance_leg():
 
 # ----------------------------------------------------------------------------------------------- torques
 # Stance leg 0.05 rad past the normal, the swing foot 1 cm above the ground ahead of it: single support.
+# The rates are measured over one 10 ms control step: in its first 2 ms physics step the soft contact (impedance 0.9
+# at the surface) takes up a fixed part of a torque step, 1.5 % of the added rate after 2 ms, 0.3 % after 10 ms.
 SINGLE_SUPPORT_STATE = (0.05, -0.15, 0.0, 0.0)
 
 
 def test_positive_stance_ankle_torque_accelerates_the_compass_stance_leg_forward():
-    walker = MujocoWalker("compass", control_dt=0.002)
+    walker = MujocoWalker("compass")
     added = rate_change_per_second(walker, SINGLE_SUPPORT_STATE, stance_ankle=5.0)
     expected = np.linalg.solve(compass_mass_matrix(*SINGLE_SUPPORT_STATE[:2]), [5.0, 0.0])
     assert added[0] > 0.0
@@ -189,7 +203,7 @@ def test_positive_stance_ankle_torque_accelerates_the_compass_stance_leg_forward
 
 
 def test_positive_hip_torque_accelerates_the_compass_swing_leg_forward_with_its_reaction_on_the_stance_leg():
-    walker = MujocoWalker("compass", control_dt=0.002)
+    walker = MujocoWalker("compass")
     added = rate_change_per_second(walker, SINGLE_SUPPORT_STATE, hip=5.0)
     expected = np.linalg.solve(compass_mass_matrix(*SINGLE_SUPPORT_STATE[:2]), [-5.0, 5.0])
     assert added[1] > 0.0
@@ -311,7 +325,7 @@ def test_compass_standing_on_both_feet_carries_its_weight_with_the_zmp_midway():
 
 
 def test_a_ground_couple_under_the_compass_point_foot_moves_the_zmp_out_of_its_support():
-    walker = MujocoWalker("compass", control_dt=0.002)
+    walker = MujocoWalker("compass")
     walker.set_gait_state(*SINGLE_SUPPORT_STATE)
     walker.apply_torques(stance_ankle=4.0)
     walker.step()

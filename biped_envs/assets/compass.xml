@@ -23,7 +23,7 @@ project's leg angles grow, so leg angles are sums of hinge angles with no sign f
       <!-- Feet: contype 2 collides with the floor's conaffinity 2, conaffinity 1 with its contype 1, and feet never
            collide with each other. friction: sliding 0.8 (thesis Table 6.1), torsional and rolling negligible. -->
       <geom contype="2" conaffinity="1" condim="3" group="0" friction="0.8 0.005 0.0001"
-            solref="0.004 1" solimp="0.99 0.999 0.001" rgba="0.3 0.3 0.3 1"/>
+            solref="0.004 1" solimp="0.9 0.999 0.001" rgba="0.3 0.3 0.3 1"/>
     </default>
   </default>
   <asset>
@@ -34,7 +34,7 @@ project's leg angles grow, so leg angles are sums of hinge angles with no sign f
   <worldbody>
     <light pos="0 -2 4" dir="0 0.5 -1" directional="true" diffuse="0.8 0.8 0.8"/>
     <geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="2" condim="3" material="grid" rgba="1 1 1 1"
-          friction="0.8 0.005 0.0001" solref="0.004 1" solimp="0.99 0.999 0.001"/>
+          friction="0.8 0.005 0.0001" solref="0.004 1" solimp="0.9 0.999 0.001"/>
     <body name="hip" pos="0 0 1">
       <joint name="rootx" type="slide" axis="1 0 0"/>
       <!-- ref = the body height: qpos of rootz is then the hip height above the floor. -->

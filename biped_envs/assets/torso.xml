@@ -21,7 +21,7 @@ lowest points are level with the ankle.
     <geom contype="0" conaffinity="0" group="1" rgba="0.8 0.6 0.4 1"/>
     <default class="foot">
       <geom contype="2" conaffinity="1" condim="3" group="0" friction="0.8 0.005 0.0001"
-            solref="0.004 1" solimp="0.99 0.999 0.001" rgba="0.3 0.3 0.3 1"/>
+            solref="0.004 1" solimp="0.9 0.999 0.001" rgba="0.3 0.3 0.3 1"/>
     </default>
     <default class="knee">
       <joint type="hinge" axis="0 1 0" range="0 2.6" solreflimit="0.004 1" solimplimit="0.99 0.999 0.001"/>
@@ -38,7 +38,7 @@ lowest points are level with the ankle.
   <worldbody>
     <light pos="0 -2 4" dir="0 0.5 -1" directional="true" diffuse="0.8 0.8 0.8"/>
     <geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="2" condim="3" material="grid" rgba="1 1 1 1"
-          friction="0.8 0.005 0.0001" solref="0.004 1" solimp="0.99 0.999 0.001"/>
+          friction="0.8 0.005 0.0001" solref="0.004 1" solimp="0.9 0.999 0.001"/>
     <body name="hip" pos="0 0 1">
       <joint name="rootx" type="slide" axis="1 0 0"/>
       <!-- ref = the body height: qpos of rootz is then the hip height above the floor. -->
@@ -64,7 +64,7 @@ lowest points are level with the ankle.
           <geom name="shank_a" type="capsule" fromto="0 0 0 0 0 -0.5" size="0.015" rgba="0.2 0.4 0.7 1"/>
           <body name="foot_a" pos="0 0 -0.5">
             <joint name="ankle_a" class="ankle"/>
-            <inertial pos="0.05 0 0" mass="2" diaginertia="1e-6 1e-6 1e-6"/>
+            <inertial pos="0.05 0 0" mass="2" diaginertia="6.17e-4 0.0150 0.0156"/>
             <geom name="sole_a" type="box" pos="0.05 0 0.005" size="0.15 0.03 0.005" rgba="0.2 0.4 0.7 1"/>
             <geom name="heel_a" class="foot" type="sphere" pos="-0.1 0 0.005" size="0.005"/>
             <geom name="toe_a" class="foot" type="sphere" pos="0.2 0 0.005" size="0.005"/>
@@ -81,7 +81,7 @@ lowest points are level with the ankle.
           <geom name="shank_b" type="capsule" fromto="0 0 0 0 0 -0.5" size="0.015" rgba="0.7 0.5 0.2 1"/>
           <body name="foot_b" pos="0 0 -0.5">
             <joint name="ankle_b" class="ankle"/>
-            <inertial pos="0.05 0 0" mass="2" diaginertia="1e-6 1e-6 1e-6"/>
+            <inertial pos="0.05 0 0" mass="2" diaginertia="6.17e-4 0.0150 0.0156"/>
             <geom name="sole_b" type="box" pos="0.05 0 0.005" size="0.15 0.03 0.005" rgba="0.7 0.5 0.2 1"/>
             <geom name="heel_b" class="foot" type="sphere" pos="-0.1 0 0.005" size="0.005"/>
             <geom name="toe_b" class="foot" type="sphere" pos="0.2 0 0.005" size="0.005"/>

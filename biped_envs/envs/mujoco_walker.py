@@ -66,7 +66,7 @@ class MujocoWalkerEnv(MujocoEnv):
     | ``walker`` | model (``biped_envs.mujoco``) | degrees of freedom |
     |------------|-------------------------------|--------------------|
     | ``"compass"`` | twin of the analytic compass gait: point masses, point feet; its ankle torques are ground couples | 4 |
-    | ``"footed"`` | the compass twin with flat, nearly massless feet on ankle hinges (the four-bar walker of ch. 6) | 6 |
+    | ``"footed"`` | the compass twin with flat, light feet on ankle hinges (the four-bar walker of ch. 6) | 6 |
     | ``"knee"`` | thesis Table 6.1: hip, one-way knee and ankle on each leg, 2 kg feet | 8 |
     | ``"torso"`` | the knee walker with a torso link and a mass at its end (Fig. 6.1 C) | 9 |
 

@@ -8,24 +8,39 @@ parameters into it, sets the integrator and contact stiffness, and compiles.
 | kind | file | parameters |
 | --- | --- | --- |
 | ``"compass"`` | compass.xml | :class:`CompassParams`: point masses, point feet (twin of the analytic compass gait) |
-| ``"footed"`` | footed.xml | :class:`FootedParams`: the compass twin with flat, nearly massless feet on ankle hinges |
+| ``"footed"`` | footed.xml | :class:`FootedParams`: the compass twin with flat, light feet on ankle hinges |
 | ``"knee"`` | knee.xml | :class:`KneeParams`: thesis Table 6.1, hip, one-way knee and ankle on each leg |
 | ``"torso"`` | torso.xml | :class:`TorsoParams`: the knee walker with a torso link and a mass at its end |
 
 Point masses are bodies with the given mass and a tiny rotational inertia (:data:`POINT_INERTIA`), so the
-mass matrix is that of the analytic point-mass model.
+mass matrix is that of the analytic point-mass model. Feet are not points: each has its mass spread over its
+sole (:func:`sole_inertia`). As a point mass a foot with a mid-foot ankle had 1e-6 kg m² about it, and the
+stance foot chattered under ankle torque: the footed walker's stance foot under ±10 N m alternating every 30 ms
+peaked at 3.6 kN normal force; with the sole's inertia it peaks at 234 N.
 
 Contact and integration (the choices that make MuJoCo's soft contact behave like the analytic rigid, plastic
 heel strike; ``scripts/crossval_passive_compass.py`` measures the result):
 
 - ``timestep`` 0.002 s (five physics steps per 0.01 s control step) with the ``implicitfast`` integrator, which
   also integrates the swing-foot servo's damping implicitly. RK4 (Gymnasium's Walker2d) tracks the analytic
-  passive gait a little closer (step period +0.3 % against +1.1 %) but costs four times as much per step, which
+  passive gait a little closer (step period +0.4 % against +1.7 %) but costs four times as much per step, which
   would put the envs below Walker2d-v5's step rate.
 - Contact ``solref = (2·timestep, 1)``: the shortest time constant MuJoCo integrates stably (it clamps shorter
   ones), critically damped so a heel strike does not bounce: the impact is plastic and lasts a few milliseconds.
-  ``solimp = (0.99, 0.999, 0.001)`` makes the constraint nearly hard (impedance 0.99 to 0.999 within 1 mm of
-  penetration): the compass twin standing on both feet sinks 1.3 µm.
+- Contact ``solimp = (0.9, 0.999, 0.001)``: impedance 0.9 at the surface, rising to 0.999 within 1 mm of
+  penetration. The low end is what keeps a lightly loaded foot on the ground. MuJoCo drives a contact's
+  acceleration ``J q̈`` to its reference and omits ``J̇ q̇``; for a foot at rest at the end of a leg turning at
+  ω that term is the centripetal ``ω² L`` along the leg, so the foot settles where ``k r = ω² L − R N``
+  (``k`` the reference stiffness, ``R = (1 − d)/d · A`` the regularisation at impedance ``d``, ``N`` the
+  normal force): it floats off the ground once ``ω² L > R N``. At ``d = 0.99`` the front foot of a four-bar
+  push-off, which carries 5–10 N, left the ground half-way through the phase; ``d = 0.9`` makes ``R`` eleven
+  times larger and holds it until 8 ms before the analytic front foot slips (``scripts/crossval_four_bar.py``).
+  The price is a softer first response to a torque step: in the first 2 ms physics step the contact takes up
+  1.5 % of an ankle torque's effect on the stance leg, a transient that is 0.3 % over a 10 ms control step,
+  and a compass twin standing on both feet sinks 22 µm (1.3 µm at 0.99). Heel strikes penetrate deeper than
+  1 mm, where the impedance is 0.999.
+- Joint limits (knee stop, ankle range) keep the nearly hard ``(0.99, 0.999, 0.001)``
+  (:data:`JOINT_LIMIT_SOLIMP`): no lightly loaded limit has to hold a turning link.
 - Friction: MuJoCo has one Coulomb coefficient per contact, used both for sticking and for sliding; it cannot
   hold the thesis' two (static μs = 0.8, dynamic μd = 0.76, Table 6.1). The parameter ``friction`` is μs,
   because what the walkers need right is the onset of slip (``info["slip"]`` is ``|F_x| > μ F_y``, the thesis'
@@ -55,12 +70,16 @@ POINT_INERTIA = 1e-6
 #: Radius (m) of the contact spheres: the compass twin's point feet and the heel and toe of a flat foot.
 #: A sphere rolls, so the compass twin's foot point advances r·Δθ per step (2.7 mm, 0.5 % of a step length).
 CONTACT_RADIUS = 0.005
+#: Width (m) of a sole (the feet's box geoms are this wide); it sets the feet's roll and yaw inertia only.
+SOLE_WIDTH = 0.06
 #: Knee flexion range (rad): 0 is the one-way stop (straight leg), 2.6 rad is the folded knee of Walker2d.
 KNEE_FLEXION_RANGE = (0.0, 2.6)
 #: Ankle range (rad) of the foot relative to its leg.
 ANKLE_RANGE = (-1.2, 1.2)
-#: Contact impedance (dmin, dmax, width): nearly hard contact, see the module docstring.
-CONTACT_SOLIMP = (0.99, 0.999, 0.001)
+#: Contact impedance (dmin, dmax, width): soft at the surface, hard at depth, see the module docstring.
+CONTACT_SOLIMP = (0.9, 0.999, 0.001)
+#: Impedance (dmin, dmax, width) of the joint limits: nearly hard.
+JOINT_LIMIT_SOLIMP = (0.99, 0.999, 0.001)
 #: Default physics timestep (s) of the models.
 DEFAULT_TIMESTEP = 0.002
 #: Torsional and rolling friction coefficients of the foot contacts (negligible).
@@ -121,10 +140,10 @@ class CompassParams:
 class FootedParams(CompassParams):
     """Footed walker (thesis ch. 6 four-bar walker): the compass twin plus a flat foot on each ankle.
 
-    The feet are nearly massless (0.05 kg at mid-foot) to match the analytic model's massless feet.
+    The feet are light (0.05 kg, spread over the sole) to match the analytic model's massless feet.
 
     Attributes (besides those of :class:`CompassParams`):
-        foot_mass: mass of each foot, at the middle of the sole (kg).
+        foot_mass: mass of each foot, spread over the sole (kg).
         foot_length: heel-to-toe length of the sole (m); must be shorter than the leg.
         ankle_from_heel: distance of the ankle from the heel along the sole (m).
     """
@@ -159,7 +178,7 @@ class KneeParams:
         hip_mass: point mass at the hip (kg).
         thigh_mass: point mass at the middle of each thigh (kg).
         shank_mass: point mass at the middle of each shank (kg).
-        foot_mass: mass of each foot, at the middle of the sole (kg).
+        foot_mass: mass of each foot, spread over the sole (kg).
         leg_length: ankle-to-hip length of a straight leg (m).
         knee_height: distance of the knee above the ankle (m).
         foot_length: heel-to-toe length of the sole (m).
@@ -251,15 +270,27 @@ def _set_segment(spec: mujoco.MjSpec, geom: str, length: float, *, upwards: bool
     spec.geom(geom).fromto = (0.0, 0.0, 0.0, 0.0, 0.0, length if upwards else -length)
 
 
+def sole_inertia(mass: float, foot_length: float) -> tuple[float, float, float]:
+    """Principal inertia (kg m^2) of a foot as a uniform box, the sole (``foot_length`` by :data:`SOLE_WIDTH` by
+    ``2 CONTACT_RADIUS``), about its centre: roll (x), pitch (y, the one a planar walker uses, ``≈ m l^2 / 12``)
+    and yaw (z)."""
+    length2, width2, height2 = foot_length ** 2, SOLE_WIDTH ** 2, (2.0 * CONTACT_RADIUS) ** 2
+    return mass * (width2 + height2) / 12.0, mass * (length2 + height2) / 12.0, mass * (length2 + width2) / 12.0
+
+
 def _set_flat_foot(spec: mujoco.MjSpec, side: str, mass: float, foot_length: float, ankle_from_heel: float) -> None:
-    """A sole with the ankle at its height, touching the ground through heel and toe spheres level with it."""
+    """A sole with the ankle at its height, touching the ground through heel and toe spheres level with it; its
+    mass is spread over the sole (:func:`sole_inertia`), centred mid-sole."""
     heel_x, toe_x = -ankle_from_heel, foot_length - ankle_from_heel
-    _set_point_mass(spec.body(f"foot_{side}"), mass, (0.5 * (heel_x + toe_x), 0.0, 0.0))
+    foot = spec.body(f"foot_{side}")
+    foot.mass = mass
+    foot.ipos = (0.5 * (heel_x + toe_x), 0.0, 0.0)
+    foot.inertia = sole_inertia(mass, foot_length)
     spec.geom(f"heel_{side}").pos = (heel_x, 0.0, CONTACT_RADIUS)
     spec.geom(f"toe_{side}").pos = (toe_x, 0.0, CONTACT_RADIUS)
     sole = spec.geom(f"sole_{side}")
     sole.pos = (0.5 * (heel_x + toe_x), 0.0, CONTACT_RADIUS)
-    sole.size = (0.5 * foot_length, sole.size[1], CONTACT_RADIUS)
+    sole.size = (0.5 * foot_length, 0.5 * SOLE_WIDTH, CONTACT_RADIUS)
 
 
 def _apply_compass(spec: mujoco.MjSpec, p: CompassParams) -> None:
@@ -329,7 +360,7 @@ def build_model(params: WalkerParams, timestep: float = DEFAULT_TIMESTEP) -> muj
             joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
             joint.range = limit_range
             joint.solref_limit = contact_solref
-            joint.solimp_limit[:3] = CONTACT_SOLIMP
+            joint.solimp_limit[:3] = JOINT_LIMIT_SOLIMP
     _APPLY_BY_KIND[params.kind](spec, params)
     return spec.compile()
 
