@@ -13,9 +13,9 @@ import math
 from typing import Any
 
 import numpy as np
-from gymnasium.vector.utils import batch_space
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
 
 from biped_envs.envs.compass_gait import MAX_SUBSTEP, CompassGaitEnv, initial_walker_state, walker_info
 from biped_envs.models import walker as wk
@@ -90,9 +90,6 @@ class CompassGaitVectorEnv(VectorEnv):
         self.task = self._template.task
         self.params = self._template.params
         self.dt = self._template.dt
-        # The torque limits under the names the single env has (rule policies read them from either env).
-        self._max_hip_torque = self._template._max_hip_torque
-        self._max_ankle_torque = self._template._max_ankle_torque
         self.metadata = {**self.metadata, "render_fps": self._template.metadata["render_fps"]}
 
         self.single_action_space = self._template.action_space

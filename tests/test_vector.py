@@ -55,9 +55,9 @@ def test_make_vec_builds_the_batched_env_with_same_step_autoreset(env_id):
     assert envs.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
     assert envs.max_episode_steps == gym.spec(env_id).max_episode_steps
     assert envs.action_space.shape == (5, 3) and envs.observation_space.shape == (5, 8)
-    obs, infos = envs.reset(seed=0)
+    obs, _ = envs.reset(seed=0)
     assert obs.shape == (5, 8) and envs.observation_space.contains(obs)
-    obs, rewards, terminated, truncated, infos = envs.step(np.zeros((5, 3), dtype=np.float32))
+    obs, rewards, terminated, truncated, _ = envs.step(np.zeros((5, 3), dtype=np.float32))
     assert obs.shape == (5, 8) and rewards.shape == terminated.shape == truncated.shape == (5,)
 
 
@@ -132,7 +132,7 @@ def test_heel_strikes_are_located_per_env_on_the_step_map():
 
 def test_an_ending_env_is_reset_in_the_same_step_with_its_terminal_data_in_final_info():
     envs = gym.make_vec("biped_envs/CompassGaitWalk-v0", num_envs=3, max_ankle_torque=200.0)
-    obs, _ = envs.reset(seed=4)
+    envs.reset(seed=4)
     # Env 1's stance ankle torque is far beyond what its foot can hold: it falls in this step (test_analytic_envs).
     actions = np.zeros((3, 3), dtype=np.float32)
     actions[1, 1] = 1.0

@@ -16,10 +16,9 @@ from gymnasium import spaces
 
 from biped_envs.envs.rendering import WalkerRenderer
 from biped_envs.models import walker as wk
-from biped_envs.models.batch import HIP_X, HIP_VX, N_OBS, N_READOUT, ZMP, ZMP_IN_SUPPORT, walker_readout
+from biped_envs.models.batch import HIP_VX, HIP_X, N_OBS, N_READOUT, ZMP, ZMP_IN_SUPPORT, walker_readout
 from biped_envs.models.compass_gait import (
     BETA,
-    DBETA,
     DTH_ST,
     DTH_SW,
     N_INPUT,
@@ -27,7 +26,6 @@ from biped_envs.models.compass_gait import (
     TH_SW,
     U_HIP,
     U_PUSH_X,
-    U_STANCE_ANKLE,
     U_TRAILING_ANKLE,
     WORK,
 )

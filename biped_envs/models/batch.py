@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from concurrent.futures import ThreadPoolExecutor
+from itertools import pairwise
 
 import numba
 import numpy as np
@@ -87,7 +88,7 @@ def _in_chunks(kernel, rows: tuple[np.ndarray, ...], shared: tuple) -> None:
         _pool, _pool_threads = ThreadPoolExecutor(threads, thread_name_prefix="biped_envs-batch"), threads
     bounds = np.linspace(0, n, threads * CHUNKS_PER_THREAD + 1).astype(np.intp)
     chunks = [_pool.submit(kernel, *(array[lo:hi] for array in rows), *shared)
-              for lo, hi in zip(bounds[:-1], bounds[1:])]
+              for lo, hi in pairwise(bounds)]
     for chunk in chunks:
         chunk.result()
 
