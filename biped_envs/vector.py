@@ -9,7 +9,6 @@ for the same seed and actions.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -133,9 +132,9 @@ class CompassGaitVectorEnv(VectorEnv):
         return self._readouts[:, :N_OBS].copy(), _batched_infos(info, envs, present)
 
     def step(self, actions):
-        actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, 3)
         if not self._has_reset:
             raise RuntimeError("call reset() before step()")
+        actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, 3)
         if not np.isfinite(actions).all():
             raise ValueError("actions must be finite")
         actions = actions.clip(-1.0, 1.0)
@@ -195,17 +194,12 @@ class CompassGaitVectorEnv(VectorEnv):
         return np.flatnonzero(mask)
 
     def _validated_init_states(self, init_state, envs: np.ndarray) -> np.ndarray:
+        """``init_state`` (``(4,)`` for all, or ``(num_envs, 4)``) as the rows of ``envs``, validated as the single
+        env validates one."""
         states = np.asarray(init_state, dtype=np.float64)
-        if states.shape == (self.num_envs, 4):
-            states = states[envs]
-        elif states.shape != (4,):
-            raise ValueError(f"init_state must have shape (4,) or (num_envs, 4) = ({self.num_envs}, 4), "
-                             f"got {states.shape}")
-        if not np.isfinite(states).all():
-            raise ValueError("init_state must be finite")
-        if np.any(np.abs(states[..., :2]) >= math.pi / 2):
-            raise ValueError("init_state leg angles must lie in (-π/2, π/2)")
-        return np.broadcast_to(states, (envs.size, 4))
+        if states.ndim == 2 and states.shape[0] == self.num_envs:
+            return np.array([self._template._validated_init_state(row) for row in states[envs]])
+        return np.broadcast_to(self._template._validated_init_state(states), (envs.size, 4))
 
     def _reset_envs(self, envs: np.ndarray, init_state) -> None:
         """Start new episodes in ``envs`` (what ``CompassGaitEnv.reset`` does, for those rows)."""
