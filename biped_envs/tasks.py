@@ -273,15 +273,20 @@ class RecoverTask(LevelGroundTask):
         self._push[envs] = 0.0
 
     def push_force(self, time: float | np.ndarray, rng: Rng) -> float | np.ndarray:
-        generators, single = _generators(rng)
+        if isinstance(rng, np.random.Generator):  # the single env: plain numbers, called every control step
+            if time >= self._next_push[0]:
+                self._schedule_push(0, rng, time)
+            return float(self._push[0]) if time < self._push_end[0] - 1e-12 else 0.0
         for i in np.flatnonzero(time >= self._next_push):
-            g, start = generators[i], time if single else time[i]
-            sign = 1.0 if g.random() < 0.5 else -1.0
-            self._push[i] = sign * g.uniform(*self.push_force_range)
-            self._push_end[i] = start + self.push_duration
-            self._next_push[i] = self._push_end[i] + g.exponential(self.push_interval)
-        force = np.where(time < self._push_end - 1e-12, self._push, 0.0)
-        return float(force[0]) if single else force
+            self._schedule_push(i, rng[i], time[i])
+        return np.where(time < self._push_end - 1e-12, self._push, 0.0)
+
+    def _schedule_push(self, env: int, g: np.random.Generator, start: float) -> None:
+        """Env ``env``'s next push, from ``start``: direction, magnitude, end, and when the one after it comes."""
+        sign = 1.0 if g.random() < 0.5 else -1.0
+        self._push[env] = sign * g.uniform(*self.push_force_range)
+        self._push_end[env] = start + self.push_duration
+        self._next_push[env] = self._push_end[env] + g.exponential(self.push_interval)
 
     def stop_at_heel_strike(self, rng: Rng) -> bool | np.ndarray:
         generators, single = _generators(rng)

@@ -371,6 +371,8 @@ class MujocoWalkerEnv(MujocoEnv):
     def _read_contacts(self) -> None:
         """Contacts and phase after a step, shared by the observation, the falls and ``info``."""
         w = self.walker
+        # The state as plain lists, read once: what the observation and the falls read of it is scalar.
+        self._q, self._v = self._qpos.tolist(), self._qvel.tolist()
         self._stance = 0 if w.stance_leg == "a" else 1
         self._contacts = w.foot_contacts()  # (stance, trailing)
         stance, trailing = self._contacts
@@ -400,34 +402,29 @@ class MujocoWalkerEnv(MujocoEnv):
 
     def _foot_pitch(self, side: int) -> tuple[float, float]:
         """World pitch of a foot (heel raised > 0) and its rate: the sum of the hinge angles down to it."""
-        q, v = self._qpos, self._qvel
-        return float(sum(q[i] for i in self._pitch_q[side])), float(sum(v[i] for i in self._pitch_v[side]))
+        q, v = self._q, self._v
+        return sum([q[i] for i in self._pitch_q[side]]), sum([v[i] for i in self._pitch_v[side]])
 
     def _observation(self) -> np.ndarray:
         w = self.walker
-        obs = np.zeros(self.observation_space.shape[0])
-        obs[:4] = w.gait_state()
-        if self._double:
-            obs[6] = 1.0
-            if w.has_feet:
-                obs[4], obs[5] = self._foot_pitch(1 - self._stance)
-        if self._heel_raised:
-            obs[7] = 1.0
+        pitch, pitch_rate = self._foot_pitch(1 - self._stance) if self._double and w.has_feet else (0.0, 0.0)
+        values = w.gait_state_list()
+        values += (pitch, pitch_rate, 1.0 if self._double else 0.0, 1.0 if self._heel_raised else 0.0)
         if w.has_knees:
-            q, v = self._qpos, self._qvel
+            q, v = self._q, self._v
             st, sw = self._stance, 1 - self._stance
-            obs[8:12] = (q[self._knee_q[st]], q[self._knee_q[sw]], v[self._knee_v[st]], v[self._knee_v[sw]])
+            values += (q[self._knee_q[st]], q[self._knee_q[sw]], v[self._knee_v[st]], v[self._knee_v[sw]])
         if w.has_torso:
-            q, v = self._qpos, self._qvel
+            q, v = self._q, self._v
             (tq, jq), (tv, jv) = self._torso_q, self._torso_v
-            obs[OBS_TORSO], obs[OBS_DTORSO] = q[tq] + q[jq], v[tv] + v[jv]
-        return obs
+            values += (q[tq] + q[jq], v[tv] + v[jv])
+        return np.array(values)
 
     def _fall(self, was_on_ground: tuple[bool, bool], observation: np.ndarray) -> str:
         """The fall reason after a step, ``""`` if the walker is still up (class docstring, Episode End)."""
         w = self.walker
         # The observation holds every angle and rate: a NaN or inf anywhere in the state reaches its sum.
-        if not math.isfinite(observation.sum() + self._qpos[0] + self._qpos[1]) or self._bad_acceleration.number:
+        if not math.isfinite(sum(observation.tolist()) + self._q[0] + self._q[1]) or self._bad_acceleration.number:
             return "diverged"
         for geom, radius in self._hip_geoms:
             if self._geom_xpos[geom, 2] - radius < HIP_GROUND_CLEARANCE:

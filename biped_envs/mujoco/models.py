@@ -344,6 +344,7 @@ def build_model(params: WalkerParams, timestep: float = DEFAULT_TIMESTEP) -> muj
     spec = mujoco.MjSpec.from_file(str(ASSETS_DIR / f"{params.kind}.xml"))
     spec.option.timestep = timestep
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC  # MujocoWalker reads contact forces off efc_force
     contact_solref = (2.0 * timestep, 1.0)
     # The hip starts a leg length above the floor; rootz's ref makes its qpos the hip height.
     spec.body("hip").pos = (0.0, 0.0, params.leg_length)

@@ -186,8 +186,11 @@ class MujocoWalker:
         self._act_q = [int(m.jnt_qposadr[m.actuator_trnid[i, 0]]) for i in range(m.nu)]
         self._act_gear = m.actuator_gear[:, 0].tolist()
         self._foot_body = self._ankle_body if self.has_feet else self._leg_body
-        self._force_buffer = np.zeros(6)
-        self._velocity_buffer = np.zeros(6)
+        self._foot_root = [int(m.body_rootid[b]) for b in self._foot_body]
+        # Views into MjData, fetched once (MjData never reallocates them): each attribute access through the
+        # bindings costs about a microsecond.
+        d = self.data
+        self._qpos, self._ctrl, self._xfrc_applied = d.qpos, d.ctrl, d.xfrc_applied
         self._camera = m.camera("track").id
 
     def set_slope(self, slope: float) -> None:
@@ -261,7 +264,7 @@ class MujocoWalker:
 
     def _leg_angles(self) -> tuple[list[float], list[float]]:
         """Angles and rates of legs a and b: the pitch of each foot-to-hip line."""
-        q, v = self.data.qpos, self.data.qvel
+        q, v = self.data.qpos.tolist(), self.data.qvel.tolist()
         thigh = [q[self._rooty_q], q[self._rooty_q] + q[self._hip_q]]
         dthigh = [v[self._rooty_v], v[self._rooty_v] + v[self._hip_v]]
         if not self.has_knees:
@@ -282,9 +285,13 @@ class MujocoWalker:
 
     def gait_state(self) -> np.ndarray:
         """``(θ_st, θ_sw, θ̇_st, θ̇_sw)``, the stance leg (on the ground, tracked across heel strikes) first."""
+        return np.array(self.gait_state_list())
+
+    def gait_state_list(self) -> list[float]:
+        """:meth:`gait_state` as a list of floats."""
         angles, rates = self._leg_angles()
         st, sw = self._stance, 1 - self._stance
-        return np.array([angles[st], angles[sw], rates[st], rates[sw]])
+        return [angles[st], angles[sw], rates[st], rates[sw]]
 
     @property
     def stance_leg(self) -> str:
@@ -334,33 +341,35 @@ class MujocoWalker:
         self._push_steps_left = max(1, round(duration / self.dt))
 
     def _write_controls(self) -> None:
-        d, t = self.data, self._torques
+        t, ctrl, couples = self._torques, self._ctrl, self._xfrc_applied
         st, sw = self._stance, 1 - self._stance
         hip = t["hip"] if sw == 1 else -t["hip"]
         if self.has_torso:
-            d.ctrl[self._torso_act] = t["torso"]
+            ctrl[self._torso_act] = t["torso"]
             if st == 1:
                 hip -= t["torso"]
-        d.ctrl[self._hip_act] = hip
+        ctrl[self._hip_act] = hip
         if self.has_knees:
-            d.ctrl[self._knee_act[st]] = t["stance_knee"]
-            d.ctrl[self._knee_act[sw]] = t["swing_knee"]
+            ctrl[self._knee_act[st]] = t["stance_knee"]
+            ctrl[self._knee_act[sw]] = t["swing_knee"]
         ankle = (t["stance_ankle"], t["trailing_ankle"]) if st == 0 else (t["trailing_ankle"], t["stance_ankle"])
+        q = None
         for side in range(2):
             on_ground = self._contacts[side].in_contact
             if not self.has_feet:
-                d.xfrc_applied[self._leg_body[side], 4] = ankle[side] if on_ground else 0.0
+                couples[self._leg_body[side], 4] = ankle[side] if on_ground else 0.0
                 continue
             self._set_ankle_servo(side, not on_ground)
             if on_ground:
-                d.ctrl[self._ankle_act[side]] = ankle[side]
+                ctrl[self._ankle_act[side]] = ankle[side]
             else:
                 # the hinge angle that levels the foot: minus the pitch of its shank
-                shank = d.qpos[self._rooty_q] + (d.qpos[self._hip_q] if side == 1 else 0.0)
+                q = self._qpos.tolist() if q is None else q
+                shank = q[self._rooty_q] + (q[self._hip_q] if side == 1 else 0.0)
                 if self.has_knees:
-                    shank += d.qpos[self._knee_q[side]]
-                d.ctrl[self._ankle_act[side]] = -shank
-        d.xfrc_applied[self._hip_body, 0] = self._push_force if self._push_steps_left > 0 else 0.0
+                    shank += q[self._knee_q[side]]
+                ctrl[self._ankle_act[side]] = -shank
+        couples[self._hip_body, 0] = self._push_force if self._push_steps_left > 0 else 0.0
         self._push_steps_left = max(0, self._push_steps_left - 1)
 
     def _set_ankle_servo(self, side: int, servo: bool) -> None:
@@ -377,10 +386,10 @@ class MujocoWalker:
         """Advance one control period with the held torques; update contacts, stance leg, heel strike, ZMP."""
         d = self.data
         self._write_controls()
-        q_before = d.qpos.tolist()
+        q_before = self._qpos.tolist()
         legs_before = None if self.has_feet else self._leg_angles()[0]
         self._advance()
-        q_after, forces = d.qpos.tolist(), d.actuator_force.tolist()
+        q_after, forces = self._qpos.tolist(), d.actuator_force.tolist()
         work = 0.0
         for force, gear, q in zip(forces, self._act_gear, self._act_q):
             work += max(0.0, force * gear * (q_after[q] - q_before[q]))
@@ -450,47 +459,59 @@ class MujocoWalker:
 
     # ------------------------------------------------------------------------------------------- contacts
     def _update_contacts(self) -> None:
-        m, d = self.model, self.data
+        """Sum each foot's contacts: one pass over plain lists of MuJoCo's contact arrays, no MuJoCo call per
+        contact (the contacts are few, and per-element NumPy arithmetic would cost more than this loop).
+
+        The cone is elliptic (``build_model``), so a contact's force in its frame (normal, two tangents) is
+        ``efc_force`` at its ``efc_address``, what ``mj_contactForce`` returns, on geom2. A foot's material point
+        at a contact moves at ``v + ω × (p − c)``, with ``(ω, v)`` the foot's row of ``cvel``, the spatial velocity
+        about its tree's centre of mass ``c``; planar (ω along y), its tangential part is ``v_x + ω_y (p_z − c_z)``.
+        """
+        d = self.data
+        ncon = d.ncon
+        if not ncon:
+            self._contacts = [_IN_THE_AIR, _IN_THE_AIR]
+            return
+        contact = d.contact
+        geoms, positions = contact.geom.tolist(), contact.pos.tolist()
+        frames, addresses = contact.frame.tolist(), contact.efc_address.tolist()
+        efc_force = d.efc_force.tolist()
+        geom_side = self._geom_side
         normal, tangential, moment, slip = [0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]
         low, high = [math.inf, math.inf], [-math.inf, -math.inf]
-        ncon = d.ncon
-        if ncon:
-            # plain lists: the loop below is scalar arithmetic, which is slow on NumPy scalars
-            contact = d.contact
-            geoms, positions, frames = contact.geom.tolist(), contact.pos.tolist(), contact.frame.tolist()
-        force, foot_velocity = self._force_buffer, self._velocity_buffer
-        moving = [False, False]
+        velocity: list = [None, None]
         for i in range(ncon):
             g1, g2 = geoms[i]
-            side, sign = self._geom_side[g2], 1.0
+            side, sign = geom_side[g2], 1.0
             if side < 0:
-                side, sign = self._geom_side[g1], -1.0
-            if side < 0:
+                side, sign = geom_side[g1], -1.0
+                if side < 0:
+                    continue
+            address = addresses[i]
+            if address < 0:  # excluded from the constraint: carries no force
                 continue
-            # mj_contactForce: the force on geom2 in the contact frame (frame rows: normal, two tangents)
-            mujoco.mj_contactForce(m, d, i, force)
-            fn, ft1, ft2 = force[0], force[1], force[2]
+            fn, ft1, ft2 = efc_force[address], efc_force[address + 1], efc_force[address + 2]
             frame = frames[i]
             fz = sign * (fn * frame[2] + ft1 * frame[5] + ft2 * frame[8])
             if fz <= 0.0:
                 continue
-            fx = sign * (fn * frame[0] + ft1 * frame[3] + ft2 * frame[6])
             x, z = positions[i][0], positions[i][2]
             normal[side] += fz
-            tangential[side] += fx
+            tangential[side] += sign * (fn * frame[0] + ft1 * frame[3] + ft2 * frame[6])
             moment[side] += fz * x
-            low[side], high[side] = min(low[side], x), max(high[side], x)
-            if not moving[side]:
-                # 6D velocity (rot, lin) of the foot body at its centre of mass (mjOBJ_BODY: the inertial
-                # frame, xipos), world axes
-                mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, self._foot_body[side], foot_velocity, 0)
-                omega_y, vx, origin_z = foot_velocity[1], foot_velocity[3], d.xipos[self._foot_body[side], 2]
-                moving[side] = True
-            # slip: the foot's material point at the contact moves at v + ω × (p − o), planar (ω along y)
-            slip[side] = max(slip[side], abs(vx + omega_y * (z - origin_z)))
+            if x < low[side]:
+                low[side] = x
+            if x > high[side]:
+                high[side] = x
+            if velocity[side] is None:
+                body = self._foot_body[side]
+                velocity[side] = (d.cvel[body].tolist(), float(d.subtree_com[self._foot_root[side], 2]))
+            (_, omega_y, _, vx, _, _), centre_z = velocity[side]
+            speed = abs(vx + omega_y * (z - centre_z))
+            if speed > slip[side]:
+                slip[side] = speed
         self._contacts = [
-            FootContact(True, float(normal[s]), float(tangential[s]), float(moment[s] / normal[s]),
-                        float(slip[s]), (float(low[s]), float(high[s])))
+            FootContact(True, normal[s], tangential[s], moment[s] / normal[s], slip[s], (low[s], high[s]))
             if normal[s] > 0.0 else _IN_THE_AIR
             for s in range(2)
         ]
