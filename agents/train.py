@@ -29,10 +29,11 @@ import yaml
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
 from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor, VecNormalize
 
 import biped_envs
 from agents.config import hyperparams_for, split
+from agents.vec_env import SB3VecEnvAdapter
 
 ALGOS = {"ppo": PPO}
 VEC_ENV_CLASSES = {"dummy": DummyVecEnv, "subproc": SubprocVecEnv}
@@ -121,10 +122,17 @@ class SaveStatsOnBest(BaseCallback):
 
 def build_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict, monitor_dir: Path | None,
                   vec: str, append_monitor: bool = False) -> VecEnv:
-    if vec == "batched":
-        from agents.vec_env import make_batched_vec_env  # the native batched analytic walkers (issue 6)
-
-        return make_batched_vec_env(env_id, n_envs, seed, env_kwargs)
+    if vec == "batched":  # the native batched analytic walkers (biped_envs.vector), one kernel for all envs
+        batched = SB3VecEnvAdapter(gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point",
+                                                **env_kwargs))
+        batched.seed(seed)
+        if monitor_dir is None:
+            return batched
+        monitor_dir.mkdir(parents=True, exist_ok=True)
+        path = monitor_dir / "batched.monitor.csv"
+        if append_monitor and path.exists():  # VecMonitor cannot append: keep the earlier part beside it
+            os.replace(path, monitor_dir / f"batched.{int(time.time())}.monitor.csv")
+        return VecMonitor(batched, str(path), info_keywords=("is_success",))
     if vec not in VEC_ENV_CLASSES:
         raise ValueError(f"vec must be one of {sorted(VEC_ENV_CLASSES) + ['batched']}, got {vec!r}")
     return make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs,
@@ -175,6 +183,8 @@ def train(env_id: str, algo: str = "ppo", timesteps: float | None = None, seed: 
     run, algo_kwargs = split(hyperparams)
     venv = build_vec_env(env_id, n_envs, seed, env_kwargs, out / "monitor", vec, append_monitor=resume)
     eval_env = build_vec_env(env_id, 1, seed + 10_000, env_kwargs, None, "dummy")
+    if vec == "batched":  # EvalCallback syncs VecNormalize through wrappers of the same depth as the training env's
+        eval_env = VecMonitor(eval_env)
     checkpoints = out / "checkpoints"
     if resume and (checkpoints / "latest.json").exists():
         latest = json.loads((checkpoints / "latest.json").read_text())
