@@ -1,6 +1,7 @@
 """The batched analytic walkers (biped_envs.vector) and their stable-baselines3 adapter (agents.vec_env)."""
 
 import math
+import multiprocessing
 
 import gymnasium as gym
 import numpy as np
@@ -107,6 +108,21 @@ def test_a_large_batch_runs_in_chunks_on_threads_with_the_serial_loop_results():
     batch.step_walkers(chunked, inputs, p, 0.01, 0.01)
     batch._step_rows(serial, inputs, p, 0.01, 0.01)
     assert np.array_equal(chunked, serial, equal_nan=True) and not np.array_equal(chunked, states, equal_nan=True)
+
+
+def _step_a_large_batch() -> None:
+    states = np.tile(gym.make_vec("biped_envs/CompassGaitWalk-v0", num_envs=1).unwrapped.states, (512, 1))
+    batch.step_walkers(states, np.zeros((512, 5)), CompassGaitParams().as_array(), 0.01, 0.01)
+
+
+def test_a_forked_process_steps_large_batches_on_its_own_threads():
+    _step_a_large_batch()  # the parent's pool exists before the fork
+    child = multiprocessing.get_context("fork").Process(target=_step_a_large_batch, daemon=True)
+    child.start()
+    child.join(timeout=60)
+    if child.is_alive():  # deadlocked on the parent's (threadless) pool
+        child.terminate()
+    assert child.exitcode == 0
 
 
 def test_heel_strikes_are_located_per_env_on_the_step_map():

@@ -6,10 +6,11 @@ its own hybrid events exactly as ``walker_step`` alone would: a batch of one and
 which is how the single env and the batched env share one implementation of the physics.
 
 Parallelism: the rows are cut into a few chunks per thread and each chunk runs the serial numba loop with the GIL
-released, on a pool of ``numba.get_num_threads()`` Python threads. Not numba's ``prange``: its threading layers give
-each thread an equal share up front, so one thread that has to wait for a core holds up the whole step, and the
-OpenMP layer spins meanwhile; on this project's shared 2-core machine a ``prange`` step ran 4x slower than the
-serial loop whenever another job held a core. Chunks taken from a queue go to whichever thread is free.
+released, on a pool of ``NUMBA_NUM_THREADS`` Python threads (numba's setting: the CPU count unless the environment
+variable says otherwise). Not numba's ``prange``: its threading layers give each thread an equal share up front, so
+one thread that has to wait for a core holds up the whole step, and the OpenMP layer spins meanwhile; on this
+project's shared 2-core machine a ``prange`` step ran 4x slower than the serial loop whenever another job held a
+core. Chunks taken from a queue go to whichever thread is free.
 
 The readout is what an env reports about a walker after a step, computed by the kernels so that both envs read the
 same numbers: the observation (``N_OBS`` columns, the layout of ``CompassGaitEnv``'s observation space), the hip's
@@ -19,12 +20,12 @@ position and velocity along the ground, and the centre of pressure (``walker.con
 from __future__ import annotations
 
 import math
+import os
 from concurrent.futures import ThreadPoolExecutor
 from itertools import pairwise
 
-import numba
 import numpy as np
-from numba import njit
+from numba import config, njit
 
 from biped_envs.models import walker as wk
 from biped_envs.models.compass_gait import BETA, DBETA, DTH_ST, DTH_SW, TH_ST, TH_SW
@@ -64,7 +65,15 @@ PARALLEL_MIN_ROWS = 256
 CHUNKS_PER_THREAD = 4
 
 _pool: ThreadPoolExecutor | None = None
-_pool_threads = 0
+
+
+def _forget_pool() -> None:
+    """A forked child inherits the pool object but not its threads: it must start its own."""
+    global _pool
+    _pool = None
+
+
+os.register_at_fork(after_in_child=_forget_pool)
 
 
 def step_walkers(S, U, p, dt, max_substep):
@@ -79,13 +88,13 @@ def read_walkers(S, U, p, R):
 
 def _in_chunks(kernel, rows: tuple[np.ndarray, ...], shared: tuple) -> None:
     """``kernel(*rows, *shared)`` over chunks of the rows, on the pool's threads when the batch is large."""
-    global _pool, _pool_threads
-    n, threads = rows[0].shape[0], numba.get_num_threads()
+    global _pool
+    n, threads = rows[0].shape[0], config.NUMBA_NUM_THREADS
     if n < PARALLEL_MIN_ROWS or threads == 1:
         kernel(*rows, *shared)
         return
-    if _pool is None or _pool_threads != threads:  # numba.set_num_threads changes the pool too
-        _pool, _pool_threads = ThreadPoolExecutor(threads, thread_name_prefix="biped_envs-batch"), threads
+    if _pool is None:
+        _pool = ThreadPoolExecutor(threads, thread_name_prefix="biped_envs-batch")
     bounds = np.linspace(0, n, threads * CHUNKS_PER_THREAD + 1).astype(np.intp)
     chunks = [_pool.submit(kernel, *(array[lo:hi] for array in rows), *shared)
               for lo, hi in pairwise(bounds)]
