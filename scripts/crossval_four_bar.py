@@ -16,8 +16,8 @@ then as narrow as the toe is long: the push-off would lift the front foot at its
 
 Contact. The MuJoCo walker keeps the envs' own contact (``biped_envs.mujoco.models``: impedance 0.9 at the
 surface, which keeps the front foot, carrying only 5–10 N in this push-off, on the ground while its leg turns).
-The MuJoCo samples are one physics step (2 ms) apart, read after ``mj_forward`` at the sampled state, so that accelerations and contact forces belong to the same state as the
-angles.
+The MuJoCo samples are one physics step (2 ms) apart, read after ``mj_forward`` at the sampled state, so that
+accelerations and contact forces belong to the same state as the angles.
 """
 
 from __future__ import annotations

@@ -269,6 +269,23 @@ def test_torso_walker_torques_are_couples_on_the_legs_the_convention_names(stanc
     assert generalized_force(f"ankle_{stance_leg}") == pytest.approx(-1.5)  # the hinge carries the foot
 
 
+def test_a_passively_swinging_foot_is_held_level_within_a_quarter_degree(analytic_gait):
+    """The levelling servo's target leads the shank and feeds the foot's gravity moment forward; without them the
+    foot lagged the passive swing by up to 0.041 rad and landed 0.034 rad toe-down (10 mm at the toe). What is left
+    is the lag of a 100 rad/s servo behind the swing's acceleration (measured 0.0039 rad)."""
+    walker = MujocoWalker("footed", slope=SLOPE_3DEG)
+    walker.set_gait_state(*analytic_gait.state)
+    m, d = walker.model, walker.data
+    pitches = []
+    for _ in range(100):
+        walker.step()
+        if walker.heel_strike:
+            break
+        pitches.append(sum(d.qpos[m.joint(name).qposadr[0]] for name in ("rooty", "hip", "ankle_b")))
+    assert walker.heel_strike and len(pitches) > 60
+    assert max(abs(p) for p in pitches[5:]) < 5e-3
+
+
 def test_trailing_ankle_torque_acts_only_while_the_trailing_foot_is_on_the_ground():
     walker = MujocoWalker("footed")
 
