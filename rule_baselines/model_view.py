@@ -90,6 +90,13 @@ class ModelView:
         where it is now)."""
         return potential_energy(0.0, self._x[TH_SW], self._p)
 
+    def stance_vault_margin(self) -> float:
+        """Kinetic energy of the stance leg's rotation (the swing leg at rest) less the potential energy it needs
+        to carry the hip over the stance foot: negative when the stance leg alone would not vault."""
+        x = self._x
+        return (kinetic_energy(x[TH_ST], x[TH_SW], x[DTH_ST], 0.0, self._p)
+                + potential_energy(x[TH_ST], x[TH_SW], self._p) - potential_energy(0.0, x[TH_SW], self._p))
+
     def single_support_reaction(self, hip: float, stance_ankle: float) -> tuple[float, float]:
         return single_support_reaction(self._x, self._inputs(hip, stance_ankle, 0.0), self._p)
 
@@ -99,15 +106,30 @@ class ModelView:
     def rest_reactions(self, hip: float, stance_ankle: float, trailing_ankle: float):
         return rest_reactions(self._x, self._inputs(hip, stance_ankle, trailing_ankle), self._p)
 
-    def push_off_onset_torque(self) -> float:
-        """Trailing-ankle torque that brings the rear centre of pressure to the toe when standing (negative)."""
+    def push_off_onset_torque(self, stance_ankle: float = 0.0) -> float:
+        """Trailing-ankle torque that brings the rear centre of pressure to the toe when standing (negative), with
+        the front ankle's torque ``stance_ankle``."""
         toe = self.params.toe_length
 
         def margin(torque: float) -> float:
-            return -torque - toe * self.rest_reactions(0.0, 0.0, torque)[3]
+            return -torque - toe * self.rest_reactions(0.0, stance_ankle, torque)[3]
 
         m0, m1 = margin(0.0), margin(1.0)  # the statics are linear in the torque
         return -m0 / (m1 - m0)
+
+    def heel_assist_torque(self, margin: float) -> float:
+        """Standing: the front-ankle torque that puts the front centre of pressure ``margin`` of the way to its
+        heel together with the rear one at the toe. It moves load from the rear foot to the front one
+        (``(N_front − N_rear) d = τ_front + τ_rear`` at rest, ``2d`` the stance width), which lowers the push-off's
+        onset torque. The statics are linear in both torques: a 2×2 solve."""
+        heel, toe = margin * self.params.ankle_from_heel, self.params.toe_length
+        base = np.array(self.rest_reactions(0.0, 0.0, 0.0))
+        d_front = np.array(self.rest_reactions(0.0, 1.0, 0.0)) - base
+        d_rear = np.array(self.rest_reactions(0.0, 0.0, 1.0)) - base
+        # rear CoP at the toe: -τ_r = toe N_r;  front CoP at the heel: τ_f = heel N_f
+        a = np.array([[-toe * d_front[3], -1.0 - toe * d_rear[3]], [1.0 - heel * d_front[1], -heel * d_rear[1]]])
+        front, _ = np.linalg.solve(a, [toe * base[3], heel * base[1]])
+        return max(0.0, float(front))
 
     def inside_friction_cones(self, reactions, margin: float = 0.9) -> bool:
         """Every loaded contact of ``(F_front_x, F_front_y, F_rear_x, F_rear_y)`` inside ``margin`` × its cone."""

@@ -15,6 +15,8 @@ passes the front ankle.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from biped_envs.models.params import check_range
@@ -65,7 +67,7 @@ class PushOffLaw:
         return obs[OBS_TH_ST] >= 0.0 and self.view.centre_of_mass_x() >= 0.0
 
     def rear_ankle_torque(self, obs: np.ndarray, phase: str, hip: float = 0.0, stance_ankle: float = 0.0) -> float:
-        onset = self.view.push_off_onset_torque()
+        onset = self.view.push_off_onset_torque(stance_ankle if phase == REST else 0.0)
         if phase == REST:
             wanted = 1.05 * onset  # just past the onset: the heel starts to rise
         else:
@@ -124,14 +126,20 @@ def ankle_torque_inside_foot(view: ModelView, hip: float, wanted: float, margin:
 class SwingLaw:
     """Rule 2's hip servo: a PD on the swing leg's angle towards ``target`` (−``step_angle``, ahead, by default)."""
 
-    def __init__(self, step_angle: float, hip_stiffness: float, hip_damping: float) -> None:
+    def __init__(self, step_angle: float, hip_stiffness: float, hip_damping: float, retract: bool = False) -> None:
+        self.retract = bool(retract)
         self.step_angle = check_range("step_angle", step_angle, 0.0, 1.2, low_open=True)
         self.hip_stiffness = check_range("hip_stiffness", hip_stiffness, 0.0, 1e5)
         self.hip_damping = check_range("hip_damping", hip_damping, 0.0, 1e5)
 
     def torque(self, obs: np.ndarray, target: float | None = None) -> float:
         target = -self.step_angle if target is None else target
-        return self.hip_stiffness * (target - obs[OBS_TH_SW]) - self.hip_damping * obs[OBS_DTH_SW]
+        rate = obs[OBS_DTH_SW]
+        if self.retract and target < 0.0 and obs[OBS_TH_SW] < obs[OBS_TH_ST]:
+            # Ahead of the stance foot the damper acts on the swing foot's speed over the ground, not on the leg's
+            # rate: the leg turns back with the hip's advance, so that the foot comes down nearly at rest.
+            rate -= math.cos(obs[OBS_TH_ST]) * obs[OBS_DTH_ST] / math.cos(obs[OBS_TH_SW])
+        return self.hip_stiffness * (target - obs[OBS_TH_SW]) - self.hip_damping * rate
 
 
 class AnklePushOffPolicy(RulePolicy):

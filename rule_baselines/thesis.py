@@ -16,6 +16,23 @@ Phases, read from the observation alone:
 
 The energy target defaults to the post-impact energy of the 4° virtual-slope gait of ch. 4.2.1, a gait the walker
 is known to sustain. Torques change only through the state, so they stay continuous within each phase (guideline 6).
+
+Our extensions, each for a walker the thesis' own model does not cover:
+- **vault guard**: before mid-stance the stance ankle does not brake while the stance leg alone could not vault
+  its foot (``vault_reserve``): right after a step the energy surplus sits in the swing leg the hip has just
+  accelerated, and braking the stance leg for it stalls the walker before the vertical. With a 0.20 m toe (the
+  MuJoCo walkers' feet, ankle 0.10 m from the heel) the ZMP limits allow that brake, and without the guard the
+  analytic walker with those feet walks 2 of 10 Walk episodes.
+- **heel strike in progress**: both feet down while the walker moves (``rest_rate``), or the front leg turning
+  faster than any push-off from rest makes it (``heel_strike_rate``), is a heel strike whose trailing foot has not
+  left yet — MuJoCo's contacts take milliseconds where the analytic impact is instantaneous: the walker walks on,
+  lifting that toe.
+- **swing-leg retraction** (``retract``, on for the MuJoCo walkers): once ahead of the stance foot the hip's
+  damper acts on the swing foot's speed over the ground, so that it lands nearly at rest; a foot landing at the
+  hip's speed slides through MuJoCo's finite impact (the analytic impact is plastic). Off for the analytic walker,
+  where it costs Recover episodes.
+- **heel assist**: when the push-off's onset torque from rest exceeds the ankle's limit (a long toe on a narrow
+  stance) the front ankle presses its heel, which moves load off the rear foot and lowers the onset.
 """
 
 from __future__ import annotations
@@ -41,13 +58,20 @@ class ThesisPolicy(RulePolicy):
 
     def __init__(self, env, step_angle: float = 0.25, hip_stiffness: float = 150.0, hip_damping: float = 15.0,
                  energy_gain: float = 20.0, target_energy: float | None = None, ankle_rate: float = 1.0,
-                 rate_gain: float = 40.0, friction_margin: float = 0.9, zmp_margin: float = 0.8) -> None:
+                 rate_gain: float = 40.0, friction_margin: float = 0.9, zmp_margin: float = 0.8,
+                 vault_reserve: float = 2.0, rest_rate: float = 0.05,
+                 heel_strike_rate: float = 0.75, retract: bool | None = None) -> None:
         super().__init__(env)
         self.view = ModelView(self.params)
         self.push = PushOffLaw(self.view, ankle_rate, rate_gain, friction_margin)
-        self.swing = SwingLaw(step_angle, hip_stiffness, hip_damping)
+        if retract is None:  # MuJoCo's impacts take milliseconds: a foot landing at the hip's speed slides
+            retract = getattr(env.unwrapped, "walker", None) is not None
+        self.swing = SwingLaw(step_angle, hip_stiffness, hip_damping, retract)
         self.energy_gain = check_range("energy_gain", energy_gain, 0.0, 1e4)
         self.zmp_margin = check_range("zmp_margin", zmp_margin, 0.0, 1.0, low_open=True)
+        self.vault_reserve = check_range("vault_reserve", vault_reserve, -1e6, 1e6)
+        self.rest_rate = check_range("rest_rate", rest_rate, 0.0, 1e3)
+        self.heel_strike_rate = check_range("heel_strike_rate", heel_strike_rate, 0.0, 1e3)
         if target_energy is None:
             target_energy = self._energy_of(THESIS_VIRTUAL_SLOPE_STATE)
         self.target_energy = check_range("target_energy", target_energy, 0.0, 1e6)
@@ -64,13 +88,29 @@ class ThesisPolicy(RulePolicy):
         rolling_back = obs[OBS_TH_ST] < 0.0 and self.view.energy() < self.view.vault_energy()
         return self.swing.step_angle if rolling_back else -self.swing.step_angle
 
+    def heel_strike_in_progress(self, obs: np.ndarray, phase: str) -> bool:
+        """Both feet down, but the walker is not standing or pushing off: its feet flat while the legs move
+        (``rest_rate``), or the front leg turning faster than a push-off from rest makes it (``heel_strike_rate``;
+        the analytic push-offs of the Start task reach 0.64 rad/s, its post-impact rates are 0.82 rad/s and more)."""
+        if phase == REST and abs(obs[OBS_DTH_ST]) + abs(obs[OBS_DTH_SW]) > self.rest_rate:
+            return True
+        return obs[OBS_DTH_ST] > self.heel_strike_rate
+
     def swing_hip_torque(self, obs: np.ndarray) -> float:
         return self.swing.torque(obs, self.swing_target(obs))
 
     def torques(self, obs: np.ndarray) -> np.ndarray:
         phase = self.view.load(obs)
+        if phase != SINGLE and self.heel_strike_in_progress(obs, phase):
+            # The analytic heel strike lifts the trailing foot at once; MuJoCo's contacts take a few milliseconds
+            # to, and a foot can roll onto its toe meanwhile. Walk on as in single support, lifting that toe.
+            hip = hip_torque_inside_cone(self.view, self.swing_hip_torque(obs), 0.0, self.push.friction_margin)
+            lift = toe_lift_torque(self.view, hip, 0.0) if phase == PUSH_OFF else 0.0
+            return np.array([hip, 0.0, lift])
         if phase == SINGLE:
             wanted = self.energy_gain * (self.target_energy - self.view.energy())
+            if wanted < 0.0 and obs[OBS_TH_ST] < 0.0 and self.view.stance_vault_margin() < self.vault_reserve:
+                wanted = 0.0  # braking before mid-stance would stall the vault: the surplus is in the swing leg
             hip = hip_torque_inside_cone(self.view, self.swing_hip_torque(obs), 0.0, self.push.friction_margin)
             ankle = ankle_torque_inside_foot(self.view, hip, wanted, self.zmp_margin)
             return np.array([hip, ankle, 0.0])
@@ -80,5 +120,10 @@ class ThesisPolicy(RulePolicy):
             return np.array([hip, 0.0, lift])
         if phase == REST and self.push.lifts_front_foot():
             return np.array([0.0, weight_shift_torque(self.view), 0.0])
-        return np.array([0.0, 0.0, self.push.rear_ankle_torque(obs, phase)])
+        front = 0.0
+        if phase == REST and -1.05 * self.view.push_off_onset_torque() > self.torque_limits[2]:
+            # The onset is beyond the ankle's limit (a long toe on a narrow stance): the front ankle presses its
+            # heel and takes load off the rear foot, which lowers the onset (our extension of rule 1).
+            front = min(self.view.heel_assist_torque(self.zmp_margin), self.torque_limits[1])
+        return np.array([0.0, front, self.push.rear_ankle_torque(obs, phase, stance_ankle=front)])
 

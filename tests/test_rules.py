@@ -120,3 +120,21 @@ def test_unknown_rule_and_bad_parameters_raise_value_error():
         rule_baselines.make("virtual_gravity", env, slope=2.0)
     with pytest.raises(ValueError, match="ankle_stiffness"):
         rule_baselines.make("spring_damper", env, ankle_stiffness=-1.0)
+
+
+@pytest.mark.parametrize("env_id, n_actions", [("biped_envs/KneeWalkerWalk-v0", 5),
+                                               ("biped_envs/TorsoWalkerWalk-v0", 6)])
+def test_every_rule_drives_the_knees_and_torso_of_the_mujoco_walkers(env_id, n_actions):
+    """The limb servos of the rule base class: stance knee pressed straight, swing knee flexed while its foot is
+    behind, torso servoed upright (rule_baselines.base.LimbServos)."""
+    env = gym.make(env_id)
+    obs, _ = env.reset(seed=0)
+    for name in rule_baselines.RULES:
+        action, _ = rule_baselines.make(name, env).predict(obs)
+        assert action.shape == (n_actions,) and env.action_space.contains(action)
+        assert action[3] < 0.0  # the stance knee extends, against its stop
+        assert action[4] > 0.0  # the trailing foot is behind the stance foot: the swing knee flexes
+    tilted = obs.copy()
+    if n_actions == 6:
+        tilted[12] = 0.2  # torso pitched forward
+        assert rule_baselines.make("passive", env).predict(tilted)[0][5] < 0.0
