@@ -36,6 +36,7 @@ from numba import njit
 from biped_envs.models.linalg import solve_in_place
 from biped_envs.models.params import (
     BAUMGARTE,
+    COS_SLOPE,
     FOOT_HEEL,
     FOOT_TOE,
     FRICTION,
@@ -44,6 +45,7 @@ from biped_envs.models.params import (
     LEG_COM,
     LEG_LENGTH,
     LEG_MASS,
+    SIN_SLOPE,
     SLOPE,
 )
 
@@ -70,33 +72,41 @@ N_INPUT = 5
 @njit(cache=True, inline='always')
 def _gravity_vector(p):
     g = p[GRAVITY]
-    return g * math.sin(p[SLOPE]), -g * math.cos(p[SLOPE])
+    return g * p[SIN_SLOPE], -g * p[COS_SLOPE]
+
+
+@njit(cache=True, inline='always')
+def _leg_dynamics_sc(s1, c1, s2, c2, dth1, dth2, p):
+    """``leg_dynamics`` from the sines and cosines of the leg angles: the hot path computes each only once
+    (sin(θ1 − θ2), cos(θ1 − θ2) and sin(θ + γ) follow from them and the stored sin γ, cos γ)."""
+    mh, m, L, a = p[HIP_MASS], p[LEG_MASS], p[LEG_LENGTH], p[LEG_COM]
+    b = L - a
+    g = p[GRAVITY]
+    sg, cg = p[SIN_SLOPE], p[COS_SLOPE]
+    c12 = c1 * c2 + s1 * s2
+    s12 = s1 * c2 - c1 * s2
+    m11 = mh * L * L + m * a * a + m * L * L
+    m12 = -m * L * b * c12
+    m22 = m * b * b
+    bias1 = -m * L * b * s12 * dth2 * dth2 - (mh * L + m * a + m * L) * g * (s1 * cg + c1 * sg)
+    bias2 = m * L * b * s12 * dth1 * dth1 + m * b * g * (s2 * cg + c2 * sg)
+    return m11, m12, m22, bias1, bias2
 
 
 @njit(cache=True, inline='always')
 def leg_dynamics(th1, th2, dth1, dth2, p):
     """Mass matrix entries, and the bias vector c + G, of the two-leg system (module docstring)."""
-    mh, m, L, a = p[HIP_MASS], p[LEG_MASS], p[LEG_LENGTH], p[LEG_COM]
-    b = L - a
-    g = p[GRAVITY]
-    gamma = p[SLOPE]
-    c12 = math.cos(th1 - th2)
-    s12 = math.sin(th1 - th2)
-    m11 = mh * L * L + m * a * a + m * L * L
-    m12 = -m * L * b * c12
-    m22 = m * b * b
-    bias1 = -m * L * b * s12 * dth2 * dth2 - (mh * L + m * a + m * L) * g * math.sin(th1 + gamma)
-    bias2 = m * L * b * s12 * dth1 * dth1 + m * b * g * math.sin(th2 + gamma)
-    return m11, m12, m22, bias1, bias2
+    return _leg_dynamics_sc(math.sin(th1), math.cos(th1), math.sin(th2), math.cos(th2), dth1, dth2, p)
 
 
 @njit(cache=True, inline='always')
 def single_support_accel(x, u, p):
     """Leg angular accelerations in single support under the inputs ``u``."""
     th1, th2, dth1, dth2 = x[TH_ST], x[TH_SW], x[DTH_ST], x[DTH_SW]
-    m11, m12, m22, bias1, bias2 = leg_dynamics(th1, th2, dth1, dth2, p)
+    s1, c1 = math.sin(th1), math.cos(th1)
+    m11, m12, m22, bias1, bias2 = _leg_dynamics_sc(s1, c1, math.sin(th2), math.cos(th2), dth1, dth2, p)
     L = p[LEG_LENGTH]
-    push1 = L * (math.cos(th1) * u[U_PUSH_X] - math.sin(th1) * u[U_PUSH_Y])
+    push1 = L * (c1 * u[U_PUSH_X] - s1 * u[U_PUSH_Y])
     q1 = u[U_STANCE_ANKLE] - u[U_HIP] + push1 - bias1
     q2 = u[U_HIP] - bias2
     det = m11 * m22 - m12 * m12

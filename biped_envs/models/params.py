@@ -18,7 +18,9 @@ FOOT_HEEL = 6  # distance from the heel to the ankle
 FOOT_TOE = 7  # distance from the ankle to the toe
 FRICTION = 8
 BAUMGARTE = 9  # 1/s: constraint stabilisation rate of the four-bar double support
-N_PARAMS = 10
+SIN_SLOPE = 10  # sin γ and cos γ, so that the kernels need no trigonometry of the constant slope
+COS_SLOPE = 11
+N_PARAMS = 12
 
 
 def check_range(name: str, value: float, low: float, high: float, *, low_open: bool = False,
@@ -84,6 +86,8 @@ class CompassGaitParams:
         array[FOOT_TOE] = self.foot_length - self.ankle_from_heel
         array[FRICTION] = self.friction
         array[BAUMGARTE] = self.baumgarte_rate
+        array[SIN_SLOPE] = math.sin(self.slope)
+        array[COS_SLOPE] = math.cos(self.slope)
         array.flags.writeable = False
         set_(self, "_array", array)
 
