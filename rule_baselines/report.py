@@ -3,9 +3,11 @@
     python -m rule_baselines.report                 # docs/rules_report.md and docs/rules_report.csv
     python -m rule_baselines.report --episodes 10   # a quicker look
 
-Three parts: the rules × envs table (success, distance, speed, cost of transport, falls by reason, ZMP
-violations, slips); the virtual-slope walker's ZMP range against φ = 1°…5° (thesis Fig. 4.5); and the
-spring-damper walker's walking and ZMP range over a grid of ankle and hip stiffnesses (thesis Fig. 4.6).
+Four parts: the rules × envs table (success, distance, speed, cost of transport, falls by reason, ZMP
+violations, slips); the push-off onset torque from rest against the ankle limit on each walker's feet (why rule
+1 cannot start most of the MuJoCo walkers' Start stances); the virtual-slope walker's ZMP range against
+φ = 1°…5° (thesis Fig. 4.5); and the spring-damper walker's walking and ZMP range over a grid of ankle and hip
+stiffnesses (thesis Fig. 4.6).
 Every number in the report comes from this script; the file is never edited by hand.
 """
 
@@ -26,6 +28,8 @@ import rule_baselines
 from biped_envs import analysis
 from biped_envs.evaluation import format_falls, run_episode, run_episodes, summarise
 from biped_envs.models.params import CompassGaitParams
+from biped_envs.tasks import StartTask
+from rule_baselines.model_view import ModelView
 
 ANALYTIC_ENVS = [f"biped_envs/CompassGait{task}-v0" for task in ("Passive", "Walk", "Start", "Recover")]
 MUJOCO_ENVS = [f"biped_envs/{walker}Walker{task}-v0" for walker in ("Footed", "Knee", "Torso")
@@ -43,6 +47,33 @@ def rules_table(episodes: int) -> list[dict]:
         for name in rule_baselines.RULES:
             records = run_episodes(env_id, lambda env, name=name: rule_baselines.make(name, env), range(episodes))
             rows.append({"rule": name, "env": env_id, **summarise(records)})
+    return rows
+
+
+def push_off_onsets(half_angles=(0.18, 0.20, 0.22, 0.24, 0.26, 0.28, 0.30, 0.32), margin: float = 0.8) -> list[dict]:
+    """Per Start env: the rear-ankle torque at which a push-off from rest lifts the rear heel (rule 1's onset, the
+    rear centre of pressure at the toe), alone and with the front ankle pressing its heel (``margin`` of the way);
+    and the fraction of the Start task's stance half-angles (uniform) where 1.05 × the assisted onset, what the
+    `thesis` rule commands, is within the ankle's torque limit."""
+    rows = []
+    low, high = StartTask().stance_half_angle_range
+    grid = np.linspace(low, high, 141)
+    for env_id in [e for e in registered_envs() if e.endswith("Start-v0")]:
+        env = gym.make(env_id)
+        params, limit = env.unwrapped.params, float(env.unwrapped.torque_limits[2])
+        env.close()
+        view = ModelView(params)
+
+        def onsets(alpha: float) -> tuple[float, float]:
+            obs = np.zeros(8)
+            obs[0], obs[1], obs[6] = -alpha, alpha, 1.0
+            view.load(obs)
+            return -view.push_off_onset_torque(), -view.push_off_onset_torque(view.heel_assist_torque(margin))
+
+        startable = float(np.mean([1.05 * onsets(a)[1] <= limit for a in grid]))
+        rows.append({"env": env_id, "toe": params.toe_length, "heel": params.ankle_from_heel, "limit": limit,
+                     "onsets": [onsets(a) for a in half_angles], "half_angles": half_angles,
+                     "startable": startable})
     return rows
 
 
@@ -92,6 +123,7 @@ def _fmt(value, digits=3) -> str:
 def write_report(out: Path, episodes: int) -> None:
     started = time.time()
     table = rules_table(episodes)
+    onsets = push_off_onsets()
     slopes = virtual_slope_zmp()
     grid = spring_damper_grid()
     elapsed = time.time() - started
@@ -129,6 +161,25 @@ def write_report(out: Path, episodes: int) -> None:
             if row["rule"] == "thesis" and task.endswith(suffix):
                 verdict = "meets" if row["success_rate"] >= target else "falls short of"
                 lines.append(f"- {task}: success {row['success_rate']:.2f}, {verdict} the {target:.0%} target.")
+    lines += [
+        "",
+        "## Starting from rest: the push-off onset against the ankle limit",
+        "Rule 1 lifts the rear heel when the rear centre of pressure reaches the toe: −τ = toe · N_rear, and pushing",
+        "loads the rear foot further ((N_front − N_rear)·d = τ_front + τ_rear at rest, 2d the stance width). The",
+        "torque this takes (N·m, magnitude) at each stance half-angle α, alone / with the front ankle pressing 80 % of",
+        "the way to its heel (the `thesis` rule's heel assist), and the share of the Start task's stances where",
+        "1.05 × the assisted onset is inside the ankle limit. Below α = asin(toe / L) the onset lifts the front",
+        "foot instead, and the weight shift onto the front foot needs its centre of pressure L sin α behind the",
+        "ankle, beyond a 0.10 m heel: no stance there can start with rule 1.",
+        "",
+        "| env | toe (m) | heel (m) | limit (N·m) | " + " | ".join(f"α = {a:.2f}" for a in onsets[0]["half_angles"])
+        + " | startable |",
+        "| --- | --- | --- | --- | " + " | ".join("---" for _ in onsets[0]["half_angles"]) + " | --- |",
+    ]
+    for row in onsets:
+        cells = " | ".join(f"{alone:.1f} / {assisted:.1f}" for alone, assisted in row["onsets"])
+        lines.append(f"| {row['env'].split('/')[1]} | {row['toe']:.2f} | {row['heel']:.2f} | {row['limit']:.0f} | "
+                     f"{cells} | {row['startable']:.2f} |")
     lines += [
         "",
         "## Virtual slope: ZMP range against φ (thesis Fig. 4.5)",
