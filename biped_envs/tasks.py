@@ -55,6 +55,16 @@ def _generators(rng: Rng) -> tuple[Sequence[np.random.Generator], bool]:
     return rng, False
 
 
+def validated_gait_state(init_state) -> np.ndarray:
+    """A start state ``(θ_st, θ_sw, θ̇_st, θ̇_sw)`` as a float array, or a ValueError saying what is wrong."""
+    state = np.asarray(init_state, dtype=np.float64)
+    if state.shape != (4,) or not np.all(np.isfinite(state)):
+        raise ValueError(f"init_state must be 4 finite numbers (θ_st, θ_sw, θ̇_st, θ̇_sw), got {init_state!r}")
+    if np.any(np.abs(state[:2]) >= math.pi / 2):
+        raise ValueError(f"init_state leg angles must lie in (-π/2, π/2), got {state[:2]}")
+    return state
+
+
 @dataclass(frozen=True)
 class Start:
     """How an episode begins: a single-support post-impact ``gait_state`` ``(4,)``, or standing at rest

@@ -20,7 +20,7 @@ from biped_envs.envs.compass_gait import MAX_SUBSTEP, CompassGaitEnv, initial_wa
 from biped_envs.models import walker as wk
 from biped_envs.models.batch import HIP_X, N_OBS, N_READOUT, read_walkers, step_walkers
 from biped_envs.models.compass_gait import N_INPUT, U_HIP, U_PUSH_X, U_TRAILING_ANKLE, WORK
-from biped_envs.tasks import Start, StepOutcome
+from biped_envs.tasks import Start, StepOutcome, validated_gait_state
 
 
 class CompassGaitVectorEnv(VectorEnv):
@@ -198,8 +198,8 @@ class CompassGaitVectorEnv(VectorEnv):
         env validates one."""
         states = np.asarray(init_state, dtype=np.float64)
         if states.ndim == 2 and states.shape[0] == self.num_envs:
-            return np.array([self._template._validated_init_state(row) for row in states[envs]])
-        return np.broadcast_to(self._template._validated_init_state(states), (envs.size, 4))
+            return np.array([validated_gait_state(row) for row in states[envs]])
+        return np.broadcast_to(validated_gait_state(states), (envs.size, 4))
 
     def _reset_envs(self, envs: np.ndarray, init_state) -> None:
         """Start new episodes in ``envs`` (what ``CompassGaitEnv.reset`` does, for those rows)."""

@@ -30,7 +30,7 @@ from biped_envs.models.compass_gait import (
     WORK,
 )
 from biped_envs.models.params import CompassGaitParams, check_range
-from biped_envs.tasks import EpisodeSummary, Start, StepOutcome, Task, make_task
+from biped_envs.tasks import EpisodeSummary, Start, StepOutcome, Task, make_task, validated_gait_state
 
 # The RK8 substep: 0.01 s keeps the energy error near 1e-13 per step (docs/physics.md); shorter control steps use
 # a single shorter substep.
@@ -220,7 +220,7 @@ class CompassGaitEnv(gym.Env):
         self.dt = check_range("dt", dt, 0.0, 0.1, low_open=True)
         self._max_hip_torque = check_range("max_hip_torque", max_hip_torque, 0.0, 1e4)
         self._max_ankle_torque = check_range("max_ankle_torque", max_ankle_torque, 0.0, 1e4)
-        self._init_state = None if init_state is None else self._validated_init_state(init_state)
+        self._init_state = None if init_state is None else validated_gait_state(init_state)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, "
                              f"got {render_mode!r}")
@@ -243,7 +243,7 @@ class CompassGaitEnv(gym.Env):
         super().reset(seed=seed)
         init_state = self._init_state
         if options is not None and options.get("init_state") is not None:
-            init_state = self._validated_init_state(options["init_state"])
+            init_state = validated_gait_state(options["init_state"])
         start = Start(gait_state=init_state) if init_state is not None else self.task.sample_start(self.np_random)
         self._state = initial_walker_state(start)
         self.task.reset_disturbances(self.np_random)
@@ -327,14 +327,6 @@ class CompassGaitEnv(gym.Env):
         return EpisodeSummary(fallen=bool(s[wk.MODE] == wk.FALLEN), steps_taken=int(s[wk.STEPS]),
                               at_rest=bool(s[wk.MODE] == wk.REST), distance=self._readout[HIP_X] - self._start_x,
                               duration=self._time)
-
-    def _validated_init_state(self, init_state) -> np.ndarray:
-        state = np.asarray(init_state, dtype=np.float64)
-        if state.shape != (4,) or not np.all(np.isfinite(state)):
-            raise ValueError(f"init_state must be 4 finite numbers (θ_st, θ_sw, θ̇_st, θ̇_sw), got {init_state!r}")
-        if np.any(np.abs(state[:2]) >= math.pi / 2):
-            raise ValueError(f"init_state leg angles must lie in (-π/2, π/2), got {state[:2]}")
-        return state
 
     def _observation(self) -> np.ndarray:
         return self._readout[:N_OBS].copy()

@@ -22,7 +22,7 @@ from biped_envs.models.systems import TOE_SLIP_MIN_LOAD
 from biped_envs.mujoco import MujocoWalker, make_params
 from biped_envs.mujoco.models import ASSETS_DIR, DEFAULT_TIMESTEP, PARAMS_BY_KIND
 from biped_envs.mujoco.walker import GRAVITY
-from biped_envs.tasks import EpisodeSummary, Start, StepOutcome, Task, make_task
+from biped_envs.tasks import EpisodeSummary, Start, StepOutcome, Task, make_task, validated_gait_state
 
 WALKERS = ("compass", "footed", "knee", "torso")
 #: Tasks that need feet: standing still on two flat feet and pushing off is impossible on point feet.
@@ -215,7 +215,7 @@ class MujocoWalkerEnv(MujocoEnv):
         self._torque_limits = np.array([hip_limit, ankle_limit, ankle_limit, knee_limit, knee_limit,
                                         torso_limit][:N_ACTION[walker]])
         # The rule baselines read these two (rule_baselines/base.py), as they do on CompassGaitEnv.
-        self._init_state = None if init_state is None else _validated_init_state(init_state)
+        self._init_state = None if init_state is None else validated_gait_state(init_state)
         self._pending_init_state = self._init_state
         self._slope = slope
         self.task.weight_length = self.walker_params.total_mass * GRAVITY * self.walker_params.leg_length
@@ -294,7 +294,7 @@ class MujocoWalkerEnv(MujocoEnv):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         self._pending_init_state = self._init_state
         if options is not None and options.get("init_state") is not None:
-            self._pending_init_state = _validated_init_state(options["init_state"])
+            self._pending_init_state = validated_gait_state(options["init_state"])
         return super().reset(seed=seed, options=options)
 
     def reset_model(self) -> np.ndarray:
@@ -504,12 +504,3 @@ def _equivalent_analytic_params(p, slope: float, virtual_foot: dict) -> CompassG
     return CompassGaitParams(hip_mass=hip_mass, leg_mass=leg_mass, leg_length=p.leg_length, leg_com=leg_com,
                              gravity=GRAVITY, slope=slope, foot_length=p.foot_length,
                              ankle_from_heel=p.ankle_from_heel, friction=p.friction)
-
-
-def _validated_init_state(init_state) -> np.ndarray:
-    state = np.asarray(init_state, dtype=np.float64)
-    if state.shape != (4,) or not np.all(np.isfinite(state)):
-        raise ValueError(f"init_state must be 4 finite numbers (θ_st, θ_sw, θ̇_st, θ̇_sw), got {init_state!r}")
-    if np.any(np.abs(state[:2]) >= math.pi / 2):
-        raise ValueError(f"init_state leg angles must lie in (-π/2, π/2), got {state[:2]}")
-    return state
