@@ -110,25 +110,19 @@ def success_vs_push(specs, env_id: str, forces, episodes: int, env_kwargs: dict)
     return rows
 
 
-def record_video(spec: PolicySpec, env_id: str, env_kwargs: dict, path: Path, seed: int, fps: int = 50) -> None:
-    import imageio.v2 as imageio
-
-    env = gym.make(env_id, render_mode="rgb_array", **env_kwargs)
+def record_video(spec: PolicySpec, env_id: str, env_kwargs: dict, folder: Path, name: str, seed: int) -> Path:
+    """One episode of the policy through Gymnasium's RecordVideo; returns the MP4's path."""
+    env = gym.wrappers.RecordVideo(gym.make(env_id, render_mode="rgb_array", **env_kwargs), str(folder),
+                                   name_prefix=name, disable_logger=True)
     policy = spec.build(env)
     obs, _ = env.reset(seed=seed)
-    every = max(1, int(round(1.0 / (env.unwrapped.dt * fps))))
-    frames = [env.render()]
-    step = 0
     while True:
         action, _ = policy.predict(obs, deterministic=True)
         obs, _, terminated, truncated, _ = env.step(action)
-        step += 1
-        if step % every == 0:
-            frames.append(env.render())
         if terminated or truncated:
             break
     env.close()
-    imageio.mimwrite(path, frames, fps=fps, macro_block_size=8)
+    return folder / f"{name}-episode-0.mp4"
 
 
 def _safe(label: str) -> str:
@@ -180,8 +174,7 @@ def evaluate(env_id: str, policies: list[str], episodes: int = 50, out: Path | s
     videos = {}
     if video:
         for spec in specs:
-            videos[spec.label] = f"{_safe(spec.label)}.mp4"
-            record_video(spec, env_id, env_kwargs, out / videos[spec.label], first_seed)
+            videos[spec.label] = record_video(spec, env_id, env_kwargs, out, _safe(spec.label), first_seed).name
     _write_csv(out / "episodes.csv", episode_rows)
     _write_csv(out / "summary.csv", [{**r, "falls": format_falls(r["falls"])} for r in summary_rows])
     if reach_rows:

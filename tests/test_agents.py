@@ -71,7 +71,7 @@ def test_evaluation_runs_rules_and_ppo_and_writes_every_output(tiny_run, tmp_pat
                    out=tmp_path, push_forces=[0.0, 40.0], push_episodes=1)
     for name in ("report.md", "episodes.csv", "summary.csv", "success_vs_push.csv", "time_to_rule_success.csv",
                  "learning_curves.png", "success_vs_push.png", "phase_portraits.png", "zmp_traces.png",
-                 "rule_thesis.mp4"):
+                 "rule_thesis-episode-0.mp4"):
         assert (out / name).exists() and (out / name).stat().st_size > 0, name
     assert len(list(out.glob("*.mp4"))) == 2
     report = (out / "report.md").read_text()

@@ -17,7 +17,6 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 import rule_baselines
 from biped_envs.envs.mujoco_ids import MUJOCO_ENVS, register_mujoco_envs
 from biped_envs.envs.mujoco_walker import MujocoWalkerEnv
-from biped_envs.envs.video import record_episode
 from biped_envs.models.params import CompassGaitParams
 from biped_envs.tasks import THESIS_PASSIVE_STATE, THESIS_VIRTUAL_SLOPE_STATE
 
@@ -269,9 +268,14 @@ def test_rgb_frames_follow_the_walker_with_the_tracking_camera_and_a_video_is_wr
     for frame in (first, later):  # ... and the camera with it: the hip stays in the middle of the image
         assert red_pixel_column(frame) == pytest.approx(80, abs=16)
     assert np.abs(first.astype(int) - later.astype(int)).mean() > 1.0  # the legs and the floor moved
-    path = record_episode(env, tmp_path / "passive.mp4", seed=0, max_steps=20)
+    video = gym.wrappers.RecordVideo(env, str(tmp_path), name_prefix="passive", disable_logger=True)
+    video.reset(seed=0)
+    for _ in range(20):
+        video.step(np.zeros(3))
+    video.close()  # writes the episode recorded so far
     import imageio.v2 as imageio
 
+    path = tmp_path / "passive-episode-0.mp4"
     assert path.stat().st_size > 1000
     with imageio.get_reader(path) as reader:
         assert reader.count_frames() == 21  # the reset frame and one per step
