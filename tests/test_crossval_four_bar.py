@@ -1,28 +1,17 @@
 """The four-bar push-off of thesis ch. 6.5, with MuJoCo in ADAMS' place: the analytic four-bar and the footed MuJoCo
 walker from the same rest pose under the same rear-ankle torque (scripts/crossval_four_bar.py)."""
 
-import importlib.util
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import load_script
 
 HALF_ANGLE, TORQUE_FACTOR = 0.2, 1.2
 WEIGHT = 20.0 * 9.81  # N: the walker's weight (hip 10 kg, legs 5 kg each)
 
 
-def load_script():
-    path = Path(__file__).resolve().parent.parent / "scripts" / "crossval_four_bar.py"
-    spec = importlib.util.spec_from_file_location("crossval_four_bar", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
-
-
-CROSSVAL = load_script()
+CROSSVAL = load_script("crossval_four_bar")
 
 
 @pytest.fixture(scope="module")

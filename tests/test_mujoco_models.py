@@ -1,11 +1,8 @@
 """MuJoCo walkers: parameters, compiled models, the MujocoWalker adapter's conventions, and the passive compass
 twin against the analytic compass gait."""
 
-import importlib.util
 import math
 import os
-import sys
-from pathlib import Path
 
 if not os.environ.get("DISPLAY"):
     os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: offscreen rendering needs EGL
@@ -13,8 +10,16 @@ if not os.environ.get("DISPLAY"):
 import mujoco
 import numpy as np
 import pytest
+from conftest import load_script
 
-from biped_envs.mujoco import CompassParams, KneeParams, MujocoWalker, TorsoParams, build_model, make_params
+from biped_envs.mujoco import (
+    CompassParams,
+    KneeParams,
+    MujocoWalker,
+    TorsoParams,
+    build_model,
+    make_params,
+)
 from biped_envs.mujoco.models import CONTACT_RADIUS
 
 KINDS = ("compass", "footed", "knee", "torso")
@@ -22,16 +27,7 @@ SLOPE_3DEG = math.radians(3.0)
 G = 9.81
 
 
-def load_crossval_script():
-    path = Path(__file__).resolve().parent.parent / "scripts" / "crossval_passive_compass.py"
-    spec = importlib.util.spec_from_file_location("crossval_passive_compass", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
-
-
-CROSSVAL = load_crossval_script()
+CROSSVAL = load_script("crossval_passive_compass")
 
 
 def compass_mass_matrix(theta_st, theta_sw, p=CompassParams()):
