@@ -91,7 +91,10 @@ def learning_curve(run: Path) -> dict | None:
 
 
 def time_to_reach(curve: dict, target: float) -> tuple[float, float]:
-    """First (timesteps, seconds) at which the evaluation success reached ``target``; NaN if never."""
+    """First (timesteps, seconds) at which the evaluation success reached ``target``; NaN if never, or if the target
+    is no success at all (nothing to reach)."""
+    if not target > 0.0:
+        return math.nan, math.nan
     reached = np.nonzero(curve["success"] >= target - 1e-9)[0]
     if len(reached) == 0:
         return math.nan, math.nan
@@ -221,7 +224,8 @@ def write_markdown(path: Path, env_id, env_kwargs, episodes, first_seed, summary
                   "", "| run | target | timesteps | wall time (s) | budget (timesteps) |",
                   "| --- | --- | --- | --- | --- |"]
         for row in reach_rows:
-            steps = "not reached" if not math.isfinite(row["timesteps"]) else f"{row['timesteps']:.0f}"
+            steps = ("– (no rule succeeds)" if not row["target"] > 0 else
+                     "not reached" if not math.isfinite(row["timesteps"]) else f"{row['timesteps']:.0f}")
             wall = "–" if not math.isfinite(row["seconds"]) else f"{row['seconds']:.0f}"
             lines.append(f"| {row['run_path']} | {row['target']:.2f} | {steps} | {wall} | "
                          f"{row['budget_timesteps']:.0f} |")

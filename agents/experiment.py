@@ -127,7 +127,8 @@ def write_summary(out: Path, command: str) -> Path:
             lines.append(f"| [{folder.name}]({folder.name}/report.md) | {row['policy']} | {success} | {iqm} | "
                          f"{float(row['mean_speed']):.2f} | {cot} | {row['falls']} |")
         for row in _read_csv(folder / "time_to_rule_success.csv"):
-            steps = "not reached" if row["timesteps"] in ("", "nan") else f"{float(row['timesteps']):.0f}"
+            steps = ("– (no rule succeeds)" if not float(row["target"]) > 0 else
+                     "not reached" if row["timesteps"] in ("", "nan") else f"{float(row['timesteps']):.0f}")
             wall = "–" if row["seconds"] in ("", "nan") else f"{float(row['seconds']):.0f}"
             total = training_seconds(Path(row["run_path"]))
             reach_lines.append(f"| {folder.name} | {Path(row['run_path']).name} | {float(row['target']):.2f} | {steps} | {wall} | "
