@@ -141,6 +141,13 @@ def build_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict, monitor
                         vec_env_cls=VEC_ENV_CLASSES[vec])
 
 
+def _check_run_size(total: int, n_envs: int) -> None:
+    if total < 1:
+        raise ValueError(f"timesteps must be >= 1, got {total}")
+    if n_envs < 1:
+        raise ValueError(f"n_envs must be >= 1, got {n_envs}")
+
+
 def train(env_id: str, algo: str = "ppo", timesteps: float | None = None, seed: int = 0,
           env_kwargs: dict | None = None, n_envs: int | None = None, out: Path | str | None = None,
           resume: bool = False, progress_bar: bool = False, eval_freq: int = 20_000, eval_episodes: int = 10,
@@ -171,8 +178,9 @@ def train(env_id: str, algo: str = "ppo", timesteps: float | None = None, seed: 
     else:
         hyperparams = hyperparams or hyperparams_for(env_id, algo)
         env_kwargs = dict(env_kwargs or {})
-        n_envs = int(n_envs or hyperparams.get("n_envs", 1))
+        n_envs = int(n_envs) if n_envs is not None else int(hyperparams.get("n_envs", 1))
         total = int(float(timesteps if timesteps is not None else hyperparams["n_timesteps"]))
+        _check_run_size(total, n_envs)
         out.mkdir(parents=True, exist_ok=True)
         config = {"env_id": env_id, "algo": algo, "seed": seed, "env_kwargs": env_kwargs, "n_envs": n_envs,
                   "timesteps": total, "vec": vec, "hyperparams": hyperparams,
@@ -180,6 +188,7 @@ def train(env_id: str, algo: str = "ppo", timesteps: float | None = None, seed: 
                                "torch": str(torch.__version__), "gymnasium": gym.__version__,
                                "python": platform.python_version()}}
         config_path.write_text(yaml.safe_dump(config, sort_keys=False))
+    _check_run_size(total, n_envs)
     run, algo_kwargs = split(hyperparams)
     venv = build_vec_env(env_id, n_envs, seed, env_kwargs, out / "monitor", vec, append_monitor=resume)
     eval_env = build_vec_env(env_id, 1, seed + 10_000, env_kwargs, None, "dummy")

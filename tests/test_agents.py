@@ -87,3 +87,12 @@ def test_policy_specs_are_validated():
         parse_policy("ppo:/nonexistent/model.zip")
     with pytest.raises(ValueError, match="policy"):
         parse_policy("sac:x")
+
+
+def test_bad_training_arguments_raise_value_error(tmp_path):
+    with pytest.raises(ValueError, match="timesteps"):
+        train(ENV, timesteps=0, out=tmp_path / "a")
+    with pytest.raises(ValueError, match="n_envs"):
+        train(ENV, timesteps=10, n_envs=0, out=tmp_path / "b")
+    with pytest.raises(ValueError, match="unknown env"):
+        train("biped_envs/Nope-v0", timesteps=10, out=tmp_path / "c")
