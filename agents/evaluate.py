@@ -27,7 +27,7 @@ import numpy as np
 
 from agents import plots
 from agents.policies import PolicySpec, parse_policy
-from biped_envs.evaluation import EpisodeRecord, format_falls, run_episode, summarise
+from biped_envs.evaluation import EpisodeRecord, format_falls, run_episode, run_episodes, summarise
 
 BOOTSTRAP_REPS = 2000
 
@@ -49,16 +49,14 @@ def interval(scores: np.ndarray, aggregate: str) -> tuple[float, float, float]:
     return float(point["p"][0]), float(ci["p"][0, 0]), float(ci["p"][1, 0])
 
 
-def evaluate_policy(spec: PolicySpec, env_id: str, seeds, env_kwargs: dict) -> list[list[EpisodeRecord]]:
-    """Episodes per run: one list for a rule, one per training seed for PPO."""
-    env = gym.make(env_id, **env_kwargs)
+def evaluate_policy(spec: PolicySpec, env_id: str, seeds, env_kwargs: dict,
+                    trace_first: bool = False) -> list[list[EpisodeRecord]]:
+    """Episodes per run: one list for a rule, one per training seed for PPO; with ``trace_first`` the first
+    episode of the first run keeps its trace."""
     runs = [None] if spec.kind == "rule" else spec.runs
-    results = []
-    for run in runs:
-        policy = spec.build(env, run)
-        results.append([run_episode(env, policy, int(seed)) for seed in seeds])
-    env.close()
-    return results
+    return [run_episodes(env_id, lambda env, run=run: spec.build(env, run), seeds, env_kwargs,
+                         trace_first=trace_first and index == 0)
+            for index, run in enumerate(runs)]
 
 
 def success_statistics(spec: PolicySpec, per_run: list[list[EpisodeRecord]]) -> dict:
@@ -117,13 +115,7 @@ def record_video(spec: PolicySpec, env_id: str, env_kwargs: dict, folder: Path, 
     """One episode of the policy through Gymnasium's RecordVideo; returns the MP4's path."""
     env = gym.wrappers.RecordVideo(gym.make(env_id, render_mode="rgb_array", **env_kwargs), str(folder),
                                    name_prefix=name, disable_logger=True)
-    policy = spec.build(env)
-    obs, _ = env.reset(seed=seed)
-    while True:
-        action, _ = policy.predict(obs, deterministic=True)
-        obs, _, terminated, truncated, _ = env.step(action)
-        if terminated or truncated:
-            break
+    run_episode(env, spec.build(env), seed)
     env.close()
     return folder / f"{name}-episode-0.mp4"
 
@@ -144,15 +136,13 @@ def evaluate(env_id: str, policies: list[str], episodes: int = 50, out: Path | s
     seeds = range(first_seed, first_seed + episodes)
     summary_rows, episode_rows, traces, curves = [], [], {}, {}
     for spec in specs:
-        per_run = evaluate_policy(spec, env_id, seeds, env_kwargs)
+        per_run = evaluate_policy(spec, env_id, seeds, env_kwargs, trace_first=True)
+        traces[spec.label] = per_run[0][0].trace
         flat = [r for records in per_run for r in records]
         row = {"policy": spec.label, **summarise(flat), **success_statistics(spec, per_run)}
         summary_rows.append(row)
         for run_index, records in enumerate(per_run):
             episode_rows += [{"policy": spec.label, "run": run_index, **r.as_row()} for r in records]
-        env = gym.make(env_id, **env_kwargs)
-        traces[spec.label] = run_episode(env, spec.build(env), first_seed, record_trace=True).trace
-        env.close()
         if spec.kind == "ppo":
             curves[spec.label] = [(run, c) for run, c in ((run, learning_curve(run)) for run in spec.runs)
                                   if c is not None]
@@ -160,7 +150,7 @@ def evaluate(env_id: str, policies: list[str], episodes: int = 50, out: Path | s
     reach_rows = []
     for label, run_curves in curves.items():
         for run_index, (run, curve) in enumerate(run_curves):
-            steps, seconds = time_to_reach(curve, best_rule) if math.isfinite(best_rule) else (math.nan, math.nan)
+            steps, seconds = time_to_reach(curve, best_rule)
             reach_rows.append({"policy": label, "run": run_index, "run_path": str(run), "target": best_rule,
                                "timesteps": steps, "seconds": seconds,
                                "budget_timesteps": float(curve["timesteps"][-1])})
@@ -169,9 +159,9 @@ def evaluate(env_id: str, policies: list[str], episodes: int = 50, out: Path | s
         push_rows = success_vs_push(specs, env_id, push_forces, push_episodes, env_kwargs)
         plots.success_vs_push(push_rows, out / "success_vs_push.png")
         _write_csv(out / "success_vs_push.csv", push_rows)
-    plots.learning_curves({label: [c for _, c in runs] for label, runs in curves.items()},
-                          {r["policy"]: r["success"] for r, s in zip(summary_rows, specs)
-                                   if s.kind == "rule"}, out / "learning_curves.png")
+    rule_success = {r["policy"]: r["success"] for r, s in zip(summary_rows, specs) if s.kind == "rule"}
+    plots.learning_curves({label: [c for _, c in runs] for label, runs in curves.items()}, rule_success,
+                          out / "learning_curves.png")
     plots.phase_portraits(traces, out / "phase_portraits.png")
     plots.zmp_traces(traces, out / "zmp_traces.png")
     videos = {}

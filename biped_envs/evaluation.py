@@ -77,11 +77,14 @@ def run_episode(env: gym.Env, policy, seed: int, record_trace: bool = False) -> 
                          trace=trace if record_trace else {})
 
 
-def run_episodes(env_id: str, policy_factory, seeds, env_kwargs: dict | None = None) -> list[EpisodeRecord]:
-    """``policy_factory(env)`` builds the policy for the env; one episode per seed."""
+def run_episodes(env_id: str, policy_factory, seeds, env_kwargs: dict | None = None,
+                 trace_first: bool = False) -> list[EpisodeRecord]:
+    """``policy_factory(env)`` builds the policy for the env; one episode per seed (the first one with its trace
+    when ``trace_first``)."""
     env = gym.make(env_id, **(env_kwargs or {}))
     policy = policy_factory(env)
-    records = [run_episode(env, policy, int(seed)) for seed in seeds]
+    records = [run_episode(env, policy, int(seed), record_trace=trace_first and i == 0)
+               for i, seed in enumerate(seeds)]
     env.close()
     return records
 
