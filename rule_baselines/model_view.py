@@ -49,6 +49,13 @@ from rule_baselines.base import (
 SINGLE, PUSH_OFF, REST = "single", "push_off", "rest"
 
 
+def affine_root(f, target: float = 0.0) -> float:
+    """The torque τ with f(τ) = target, for an f affine in τ — the kernels' reactions are linear in the torques,
+    so two evaluations solve it. NaN if f does not depend on τ."""
+    f0, f1 = f(0.0), f(1.0)
+    return (target - f0) / (f1 - f0) if f1 != f0 else math.nan
+
+
 class ModelView:
     """The walker model seen through one observation."""
 
@@ -111,11 +118,7 @@ class ModelView:
         the front ankle's torque ``stance_ankle``."""
         toe = self.params.toe_length
 
-        def margin(torque: float) -> float:
-            return -torque - toe * self.rest_reactions(0.0, stance_ankle, torque)[3]
-
-        m0, m1 = margin(0.0), margin(1.0)  # the statics are linear in the torque
-        return -m0 / (m1 - m0)
+        return affine_root(lambda torque: -torque - toe * self.rest_reactions(0.0, stance_ankle, torque)[3])
 
     def heel_assist_torque(self, margin: float) -> float:
         """Standing: the front-ankle torque that puts the front centre of pressure ``margin`` of the way to its

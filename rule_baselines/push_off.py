@@ -21,7 +21,7 @@ import numpy as np
 
 from biped_envs.models.params import check_range
 from rule_baselines.base import OBS_DBETA, OBS_DTH_ST, OBS_DTH_SW, OBS_TH_ST, OBS_TH_SW, RulePolicy
-from rule_baselines.model_view import REST, SINGLE, ModelView
+from rule_baselines.model_view import REST, SINGLE, ModelView, affine_root
 
 # Bisection steps when shrinking a torque into the friction cones.
 _SHRINK_STEPS = 12
@@ -29,11 +29,10 @@ _SHRINK_STEPS = 12
 
 def toe_lift_torque(view: ModelView, hip: float, stance_ankle: float) -> float:
     """The trailing-ankle torque that lifts the rear toe: dorsiflexion until the model's toe normal force is
-    slightly negative (the four-bar's reactions are linear in the torques, so two evaluations solve it)."""
+    slightly negative."""
     target = -0.02 * view.params.total_mass * view.params.gravity
-    n0 = view.push_off_reactions(hip, stance_ankle, 0.0)[3]
-    n1 = view.push_off_reactions(hip, stance_ankle, 1.0)[3]
-    return max(0.0, (target - n0) / (n1 - n0)) if n1 != n0 else 0.0
+    torque = affine_root(lambda t: view.push_off_reactions(hip, stance_ankle, t)[3], target)
+    return max(0.0, torque) if math.isfinite(torque) else 0.0
 
 
 def weight_shift_torque(view: ModelView) -> float:
@@ -43,9 +42,7 @@ def weight_shift_torque(view: ModelView) -> float:
     unloads when the front foot's centre of pressure reaches it; in a stance narrower than the toe (L sin α < toe
     length) that point is inside the front foot, while a push-off would lift the front foot first."""
     target = -0.02 * view.params.total_mass * view.params.gravity
-    n0 = view.rest_reactions(0.0, 0.0, 0.0)[3]
-    n1 = view.rest_reactions(0.0, 1.0, 0.0)[3]
-    return (target - n0) / (n1 - n0)
+    return affine_root(lambda t: view.rest_reactions(0.0, t, 0.0)[3], target)
 
 
 class PushOffLaw:
