@@ -12,6 +12,7 @@ retraining. Training runs themselves go to ``runs/`` (not committed).
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import shutil
 import sys
@@ -19,6 +20,7 @@ import time
 from pathlib import Path
 
 import gymnasium as gym
+import yaml
 
 import biped_envs  # noqa: F401
 from agents.evaluate import evaluate
@@ -49,8 +51,6 @@ def keep_agent(run: Path, target: Path) -> None:
 
 def trained(folder: Path, timesteps: float) -> bool:
     """A kept agent trained for ``timesteps`` (so an interrupted experiment can be rerun without retraining)."""
-    import yaml
-
     config = folder / "config.yml"
     return (folder / "model.zip").exists() and config.exists() and \
         yaml.safe_load(config.read_text())["timesteps"] == int(timesteps)
@@ -83,7 +83,6 @@ def run_experiment(timesteps: float, seeds: list[int], episodes: int, evaluate_o
                 keep_agent(run, agent_dir(env_id, seed))
                 print(f"{env_id} seed {seed}: trained in {training_seconds(agent_dir(env_id, seed)):.0f} s",
                       flush=True)
-        timings.setdefault(env_id, {})
         kept = [seed for seed in seeds if agent_dir(env_id, seed).exists()]
         agents = ",".join(str(agent_dir(env_id, seed)) for seed in kept)
         policies = TASKS[env_id] + ([f"ppo:{agents}"] if agents else [])
@@ -97,8 +96,6 @@ def run_experiment(timesteps: float, seeds: list[int], episodes: int, evaluate_o
 
 
 def _read_csv(path: Path) -> list[dict]:
-    import csv
-
     if not path.exists():
         return []
     with open(path) as handle:

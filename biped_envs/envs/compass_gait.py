@@ -218,8 +218,8 @@ class CompassGaitEnv(gym.Env):
                                         ankle_from_heel=ankle_from_heel, friction=friction)
         self.task.weight_length = self.params.total_mass * gravity * leg_length
         self.dt = check_range("dt", dt, 0.0, 0.1, low_open=True)
-        self._max_hip_torque = check_range("max_hip_torque", max_hip_torque, 0.0, 1e4)
-        self._max_ankle_torque = check_range("max_ankle_torque", max_ankle_torque, 0.0, 1e4)
+        hip_limit = check_range("max_hip_torque", max_hip_torque, 0.0, 1e4)
+        ankle_limit = check_range("max_ankle_torque", max_ankle_torque, 0.0, 1e4)
         self._init_state = None if init_state is None else validated_gait_state(init_state)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, "
@@ -231,7 +231,7 @@ class CompassGaitEnv(gym.Env):
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(8,), dtype=np.float64)
         self._p = self.params.as_array()
         self._u = np.zeros(N_INPUT)
-        self._torque_scale = np.array([self._max_hip_torque, self._max_ankle_torque, self._max_ankle_torque])
+        self._torque_scale = np.array([hip_limit, ankle_limit, ankle_limit])
         self._state = wk.new_walker_state()
         self._readout = np.zeros(N_READOUT)
         self._time = 0.0
