@@ -232,6 +232,25 @@ def test_a_full_stop_puts_the_walker_at_rest_on_both_feet_where_it_struck():
     assert abs(info["x_position"] - previous) < 0.05  # where it stopped, not back at the origin
 
 
+@pytest.mark.parametrize("walker", ("CompassWalker", "FootedWalker"))
+def test_a_walker_rolling_back_lands_on_the_foot_behind_as_the_analytic_walker_does(walker):
+    """The swing foot's contacts are off only while it scuffs forward: rolling back, it lands behind (the analytic
+    back landing, 0.13 s after this start) instead of passing through the ground. MuJoCo's walker then rolls on over
+    that foot (the stance leg, now the rear one, has θ_st > 0); the analytic one comes to rest on both feet."""
+    start = (-0.05, 0.2, -0.6, 0.0)
+    landing_steps = []
+    for env in (gym.make("biped_envs/CompassGaitWalk-v0", init_state=start),
+                make(f"biped_envs/{walker}Walk-v0", init_state=start)):
+        env.reset(seed=0)
+        for step in range(1, 100):
+            obs, _, terminated, _, info = env.step(np.zeros(3, dtype=np.float32))
+            if info["phase"] == "double" or obs[0] > 0.0 or terminated:
+                break
+        assert not terminated
+        landing_steps.append(step)
+    assert landing_steps[0] == 13 and abs(landing_steps[1] - 13) <= 2
+
+
 # ---------------------------------------------------------------------------------------- rules, rendering
 @pytest.mark.parametrize("rule", ("thesis", "passive"))
 def test_rule_baselines_run_unchanged_on_a_footed_env(rule):

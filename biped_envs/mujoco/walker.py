@@ -37,7 +37,9 @@ passive gait the analytic swing foot passes up to 3.6 mm below the ground for 0.
 foot. The swing foot's contact geoms are therefore switched off (``geom_contype = geom_conaffinity = 0``) from the
 first control step it is seen off the ground behind the stance foot, and on again at the first control step it
 is both ahead of the stance foot and wholly above the ground; the analytic passive swing foot then stays above
-the ground for 0.43 s until the heel strike, so checking once per control step suffices. Knee walkers clear the
+the ground for 0.43 s until the heel strike, so checking once per control step suffices A walker rolling back (the hip behind
+the stance foot, moving backward) keeps them on, or has them switched on again while the foot is above the ground:
+it lands on that foot, as the analytic walker's back landing does. Knee walkers clear the
 ground by flexing the knee and always collide.
 
 Heel strike: a swing foot that was off the ground at the previous control step touches it ahead of the stance
@@ -449,9 +451,13 @@ class MujocoWalker:
             self._stance, st, sw = sw, sw, st
         if self.ignore_scuffing:
             ahead = ankle_x[sw] > ankle_x[st]
-            if self._contact_enabled[sw] and not on_ground[sw] and not ahead:
+            # A walker rolling back lands on the foot behind (the analytic model's back landing): no scuffing then.
+            hip_x, hip_vx = float(self.data.qpos[0]), float(self.data.qvel[0])
+            rolling_back = hip_vx < 0.0 and hip_x < ankle_x[st]
+            if self._contact_enabled[sw] and not on_ground[sw] and not ahead and not rolling_back:
                 self._enable_contact(sw, False)
-            elif not self._contact_enabled[sw] and ahead and self._lowest_foot_point(sw) > 0.0:
+            elif (not self._contact_enabled[sw] and (ahead or rolling_back)
+                  and self._lowest_foot_point(sw) > 0.0):
                 self._enable_contact(sw, True)
         self._was_on_ground = on_ground
 
