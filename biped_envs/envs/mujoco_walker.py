@@ -49,6 +49,9 @@ FOOT_ROTATION_LIMIT = 0.1
 #: twin's ground couples can put it outside its virtual foot; MuJoCo's contact forces fluctuate for a few
 #: milliseconds at impacts, hence not at once).
 ZMP_GRACE_TIME = 0.02
+#: For this long (s) after a heel strike the trailing foot is not judged for slip: the analytic impact lifts it at
+#: once, MuJoCo's lasts a few milliseconds, through which the foot scrapes the ground as it unloads.
+IMPACT_GRACE_TIME = 0.02
 #: The hip (or the torso's mass) this close (m) to the ground, beyond its own radius, is a ``"hip_ground"`` fall.
 HIP_GROUND_CLEARANCE = 1e-3
 #: Standing at rest (for the tasks' "still walking"): both feet flat on the ground, the hip slower than this (m/s).
@@ -126,7 +129,8 @@ class MujocoWalkerEnv(MujocoEnv):
     Terminated when the walker falls (``info["fall_reason"]``):
     - ``"hip_ground"``: the hip (or the torso's mass) reaches the ground;
     - ``"slip"``: a loaded stance foot (judged from the control step after it landed, while it carries at least 5 %
-      of the weight) slides faster than ``SLIP_SPEED`` = 0.05 m/s; ``info["slip"]`` is then True;
+      of the weight) slides faster than ``SLIP_SPEED`` = 0.05 m/s; ``info["slip"]`` is then True. The trailing
+      foot is not judged for ``IMPACT_GRACE_TIME`` = 0.02 s after a heel strike, while it unloads;
     - ``"zmp"``: a stance foot has rotated more than ``FOOT_ROTATION_LIMIT`` = 0.1 rad about its toe or heel (the
       rear foot of a double support may rise on its toe: that is the push-off), or the centre of pressure stays
       outside the support polygon for more than ``ZMP_GRACE_TIME`` = 0.02 s (the compass twin's couples against
@@ -150,7 +154,7 @@ class MujocoWalkerEnv(MujocoEnv):
     | ``thigh_mass`` / ``shank_mass`` / ``knee_height`` | 0.25 / 0.25 / 0.5 | knee, torso: kg, kg, m above the ankle |
     | ``leg_length`` | 1.0 | m, ankle to hip |
     | ``foot_mass`` | 0.05 (footed), 2 (knee, torso) | kg, at mid-sole |
-    | ``foot_length`` / ``ankle_from_heel`` | 0.30 / 0.10 (compass: 0.30 / middle, virtual) | m |
+    | ``foot_length`` / ``ankle_from_heel`` | 0.30 / 0.15 (footed; compass: virtual), 0.30 / 0.10 (knee, torso) | m |
     | ``torso_mass`` / ``torso_length`` | 5 / 0.5 | torso: kg at the end of a link of m |
     | ``friction`` | 0.8 | Coulomb coefficient of the foot contacts (μs, thesis Table 6.1) |
     | ``dt`` | 0.01 | control step (s): ``round(dt / 0.002)`` MuJoCo steps of equal length |
@@ -264,6 +268,7 @@ class MujocoWalkerEnv(MujocoEnv):
         self._hip_geoms = [(m.geom(name).id, float(m.geom_size[m.geom(name).id, 0])) for name in ground_geoms]
         self._slip_load = TOE_SLIP_MIN_LOAD * self.walker_params.total_mass * GRAVITY
         self._zmp_grace_steps = max(1, math.ceil(ZMP_GRACE_TIME / self._control_dt - 1e-9))
+        self._impact_grace_steps = max(1, math.ceil(IMPACT_GRACE_TIME / self._control_dt - 1e-9))
         # Views into MjData, fetched once: each attribute access through the bindings costs about a microsecond.
         d = self.data
         self._qpos, self._qvel, self._geom_xpos = d.qpos, d.qvel, d.geom_xpos
@@ -279,6 +284,7 @@ class MujocoWalkerEnv(MujocoEnv):
         self._slipped = False
         self._heel_struck = False
         self._zmp_outside_steps = 0
+        self._steps_since_heel_strike = self._impact_grace_steps
         self._post_impact = np.zeros(4)
         self._read_contacts()
         # The start counts as a landing: a trailing foot that starts on the ground while moving is lifting off.
@@ -333,7 +339,9 @@ class MujocoWalkerEnv(MujocoEnv):
         self._time += dt
         self._work += w.step_positive_work
         self._heel_struck = w.heel_strike
+        self._steps_since_heel_strike += 1
         if w.heel_strike:
+            self._steps_since_heel_strike = 0
             self._steps_taken += 1
             self._post_impact = w.gait_state()
             if self.task.stop_at_heel_strike(self.np_random):
@@ -430,9 +438,10 @@ class MujocoWalkerEnv(MujocoEnv):
             if self._geom_xpos[geom, 2] - radius < HIP_GROUND_CLEARANCE:
                 return "hip_ground"
         stance, trailing = self._contacts
+        trailing_judged = self._steps_since_heel_strike >= self._impact_grace_steps
         for side, contact in zip((self._stance, 1 - self._stance), self._contacts):
             if (contact.in_contact and was_on_ground[side] and contact.normal_force > self._slip_load
-                    and contact.slip_speed > SLIP_SPEED):
+                    and contact.slip_speed > SLIP_SPEED and (side == self._stance or trailing_judged)):
                 self._slipped = True
                 return "slip"
         if w.has_feet and not self._heel_struck:

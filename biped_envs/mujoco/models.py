@@ -140,7 +140,10 @@ class CompassParams:
 class FootedParams(CompassParams):
     """Footed walker (thesis ch. 6 four-bar walker): the compass twin plus a flat foot on each ankle.
 
-    The feet are light (0.05 kg, spread over the sole) to match the analytic model's massless feet.
+    The feet are light (0.05 kg, spread over the sole) to match the analytic model's massless feet, and shaped as
+    its feet are (``CompassGaitParams``: 0.30 m with the ankle mid-sole), so that every task runs on the same walker
+    in both simulations. (Table 6.1's foot, ankle 0.10 m from the heel, is the knee walkers'; with its 0.20 m toe no
+    push-off from rest starts a stance whose half-width lies between heel and toe: docs/rules_report.md.)
 
     Attributes (besides those of :class:`CompassParams`):
         foot_mass: mass of each foot, spread over the sole (kg).
@@ -152,7 +155,7 @@ class FootedParams(CompassParams):
 
     foot_mass: float = 0.05
     foot_length: float = 0.30
-    ankle_from_heel: float = 0.10
+    ankle_from_heel: float = 0.15
 
     def __post_init__(self) -> None:
         super().__post_init__()
