@@ -136,11 +136,13 @@ def env_stepper(env, policy=None, max_steps: int = 2000) -> Stepper:
     """
     def step(z: np.ndarray) -> np.ndarray:
         obs, _ = env.reset(options={"init_state": section_to_state(z)})
+        state, episode_start = None, np.ones(1, dtype=bool)
         for _ in range(max_steps):
             if policy is None:
                 action = np.zeros(env.action_space.shape, dtype=env.action_space.dtype)
             else:
-                action, _ = policy.predict(obs, deterministic=True)
+                action, state = policy.predict(obs, state=state, episode_start=episode_start, deterministic=True)
+                episode_start = np.zeros(1, dtype=bool)
             obs, _, terminated, truncated, info = env.step(action)
             if info["heel_strike"] and info["phase"] == "single":
                 return state_to_section(np.asarray(info["post_impact_state"]))

@@ -53,8 +53,11 @@ def run_episode(env: gym.Env, policy, seed: int, record_trace: bool = False) -> 
     zmp_low, zmp_high = math.inf, -math.inf
     trace: dict[str, list] = {"time": [], "theta_st": [], "theta_sw": [], "dtheta_st": [], "dtheta_sw": [],
                               "zmp": [], "phase": []}
+    # SB3's protocol for policies with memory (recurrent ones, rules that remember): the state goes back in.
+    state, episode_start = None, np.ones(1, dtype=bool)
     while True:
-        action, _ = policy.predict(obs, deterministic=True)
+        action, state = policy.predict(obs, state=state, episode_start=episode_start, deterministic=True)
+        episode_start = np.zeros(1, dtype=bool)
         obs, _, terminated, truncated, info = env.step(action)
         steps += 1
         if not info["fallen"]:

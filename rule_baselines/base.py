@@ -1,7 +1,11 @@
 """What every rule policy shares: stable-baselines3's ``predict`` on single or batched observations.
 
 A rule is built from the environment it will run in (it reads the walker's parameters and torque limits from
-``env.unwrapped``) and at run time sees only the observation, as a learned policy does. Subclasses implement
+``env.unwrapped``) and at run time sees only the observation, as a learned policy does. A rule may remember what
+it saw (``memory_size`` numbers per env, e.g. the control steps since the last heel strike); it keeps them in
+SB3's ``state``, as a recurrent policy does: pass the returned ``state`` back with the next observation and
+``episode_start`` at resets (``stable_baselines3.common.evaluation.evaluate_policy`` and
+``biped_envs.evaluation`` do). Called without ``state`` such a rule starts from empty memory at every call. Subclasses implement
 ``torques(obs)``: the physical torques (N·m) ``[hip, stance_ankle, trailing_ankle]`` in the convention of
 docs/conventions.md for one observation; ``predict`` normalises them by the env's torque limits (saturating at ±1,
 as the actuators would).
@@ -68,6 +72,8 @@ class RulePolicy:
     """Base class: a scripted policy with the stable-baselines3 ``predict`` interface."""
 
     name = "rule"
+    #: Numbers a rule carries from one control step to the next, per env (SB3's ``state``); 0: memoryless.
+    memory_size = 0
 
     def __init__(self, env) -> None:
         base = env.unwrapped
@@ -81,21 +87,42 @@ class RulePolicy:
         self.observation_space = env.observation_space
 
     def torques(self, obs: np.ndarray) -> np.ndarray:
+        """The leg torques for one observation (memoryless rules)."""
         raise NotImplementedError
 
+    def torques_with_memory(self, obs: np.ndarray, memory: np.ndarray) -> np.ndarray:
+        """The leg torques for one observation of a rule with ``memory_size`` > 0; update ``memory`` in place."""
+        raise NotImplementedError
+
+    def initial_memory(self) -> np.ndarray:
+        """The memory of one env at the start of an episode."""
+        return np.zeros(self.memory_size)
+
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
-        """Actions for one observation ``(n_obs,)`` or a batch ``(n, n_obs)``; ``state`` is passed through (rules
-        are memoryless)."""
+        """Actions for one observation ``(n_obs,)`` or a batch ``(n, n_obs)``, and the state to pass back with the
+        next call (memoryless rules pass ``state`` through)."""
         obs = np.asarray(observation, dtype=np.float64)
         batch = obs.reshape(-1, obs.shape[-1])
-        actions = np.empty((batch.shape[0], self.n_actions), dtype=np.float32)
+        n = batch.shape[0]
+        memory = self._memory(state, episode_start, n) if self.memory_size else None
+        actions = np.empty((n, self.n_actions), dtype=np.float32)
         extra = self.n_actions - N_LEG_TORQUES
         for i, row in enumerate(batch):
-            torques = self.torques(row)
+            torques = self.torques(row) if memory is None else self.torques_with_memory(row, memory[i])
             if extra:
                 torques = np.concatenate([torques, self.limbs.torques(row, extra)])
             actions[i] = self.normalise(torques)
+        if memory is not None:
+            state = memory if obs.ndim == 2 else memory[0]
         return (actions if obs.ndim == 2 else actions[0]), state
+
+    def _memory(self, state, episode_start, n: int) -> np.ndarray:
+        if state is None:
+            return np.tile(self.initial_memory(), (n, 1))
+        memory = np.array(state, dtype=np.float64).reshape(n, self.memory_size)
+        if episode_start is not None:
+            memory[np.asarray(episode_start, dtype=bool).reshape(n)] = self.initial_memory()
+        return memory
 
     def normalise(self, torques: np.ndarray) -> np.ndarray:
         with np.errstate(divide="ignore", invalid="ignore"):

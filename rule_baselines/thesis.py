@@ -25,8 +25,18 @@ Our extensions, each for a walker the thesis' own model does not cover:
   analytic walker with those feet walks 2 of 10 Walk episodes.
 - **heel strike in progress**: both feet down while the walker moves (``rest_rate``), or the front leg turning
   faster than any push-off from rest makes it (``heel_strike_rate``), is a heel strike whose trailing foot has not
-  left yet — MuJoCo's contacts take milliseconds where the analytic impact is instantaneous: the walker walks on,
-  lifting that toe.
+  left yet — MuJoCo's contacts take milliseconds where the analytic impact is instantaneous: the walker walks on.
+  With soft impacts (``soft_impacts``) the hip and the trailing ankle then leave that foot alone: the impact lifts
+  it, a hip torque would drag it along the ground and a toe-lifting torque slaps its heel down. A landing too slow
+  for the stance leg to vault its foot (``stance_vault_margin`` < 0) is not walked on: it is a stop, and rule 1
+  restarts the walker.
+- **impact settling** (``impact_settle_time``, soft impacts only): for 40 ms after a heel strike the hip applies no
+  torque. MuJoCo's impact leaves the new stance foot unloaded for 20–50 ms (the contact gives back the
+  penetration it took: 25–110 N of the footed walker's 197 N weight), and the swing servo's hip torque would
+  slide it. 40 ms was chosen over 20 and 30 ms on seeds 100–149 of the footed walker's tasks (success Walk /
+  Start / Recover 0.98 / 0.84 / 0.18 at 20 ms, 1.00 / 0.84 / 0.18 at 30 ms, 1.00 / 0.88 / 0.46 at 40 ms); the
+  report's seeds are 0–49. The rule counts the control steps since the legs last swapped: its memory, kept in SB3's
+  ``state`` (``rule_baselines.base``).
 - **swing-leg retraction** (``retract``, on for the MuJoCo walkers): once ahead of the stance foot the hip's
   damper acts on the swing foot's speed over the ground, so that it lands nearly at rest; a foot landing at the
   hip's speed slides through MuJoCo's finite impact (the analytic impact is plastic). Off for the analytic walker,
@@ -60,13 +70,23 @@ class ThesisPolicy(RulePolicy):
                  energy_gain: float = 20.0, target_energy: float | None = None, ankle_rate: float = 1.0,
                  rate_gain: float = 40.0, friction_margin: float = 0.9, zmp_margin: float = 0.8,
                  vault_reserve: float = 2.0, rest_rate: float = 0.05,
-                 heel_strike_rate: float = 0.75, retract: bool | None = None) -> None:
+                 heel_strike_rate: float = 0.75, retract: bool | None = None, soft_impacts: bool | None = None,
+                 impact_settle_time: float | None = None) -> None:
         super().__init__(env)
         self.view = ModelView(self.params)
         self.push = PushOffLaw(self.view, ankle_rate, rate_gain, friction_margin)
-        if retract is None:  # MuJoCo's impacts take milliseconds: a foot landing at the hip's speed slides
-            retract = getattr(env.unwrapped, "walker", None) is not None
+        if soft_impacts is None:  # MuJoCo's impacts take milliseconds; the analytic ones are instantaneous
+            soft_impacts = getattr(env.unwrapped, "walker", None) is not None
+        self.soft_impacts = bool(soft_impacts)
+        if retract is None:  # a foot landing at the hip's speed slides through a soft impact
+            retract = self.soft_impacts
         self.swing = SwingLaw(step_angle, hip_stiffness, hip_damping, retract)
+        if impact_settle_time is None:
+            impact_settle_time = 0.04 if self.soft_impacts else 0.0
+        settle = check_range("impact_settle_time", impact_settle_time, 0.0, 1.0)
+        self.settle_steps = int(round(settle / env.unwrapped.dt))
+        # Only a rule that settles needs to remember the last heel strike.
+        self.memory_size = 2 if self.settle_steps else 0
         self.energy_gain = check_range("energy_gain", energy_gain, 0.0, 1e4)
         self.zmp_margin = check_range("zmp_margin", zmp_margin, 0.0, 1.0, low_open=True)
         self.vault_reserve = check_range("vault_reserve", vault_reserve, -1e6, 1e6)
@@ -91,7 +111,10 @@ class ThesisPolicy(RulePolicy):
     def heel_strike_in_progress(self, obs: np.ndarray, phase: str) -> bool:
         """Both feet down, but the walker is not standing or pushing off: its feet flat while the legs move
         (``rest_rate``), or the front leg turning faster than a push-off from rest makes it (``heel_strike_rate``;
-        the analytic push-offs of the Start task reach 0.64 rad/s, its post-impact rates are 0.82 rad/s and more)."""
+        the analytic push-offs of the Start task reach 0.64 rad/s, its post-impact rates are 0.82 rad/s and more).
+        A landing after which the stance leg cannot vault its foot is a stop, not a step."""
+        if self.view.stance_vault_margin() < 0.0:
+            return False
         if phase == REST and abs(obs[OBS_DTH_ST]) + abs(obs[OBS_DTH_SW]) > self.rest_rate:
             return True
         return obs[OBS_DTH_ST] > self.heel_strike_rate
@@ -99,11 +122,28 @@ class ThesisPolicy(RulePolicy):
     def swing_hip_torque(self, obs: np.ndarray) -> float:
         return self.swing.torque(obs, self.swing_target(obs))
 
+    def initial_memory(self) -> np.ndarray:
+        # (sign of θ_st − θ_sw at the last step, 0 before the first; control steps since the last heel strike)
+        return np.array([0.0, float(self.settle_steps)])
+
+    def torques_with_memory(self, obs: np.ndarray, memory: np.ndarray) -> np.ndarray:
+        order = 1.0 if obs[OBS_TH_ST] > obs[OBS_TH_SW] else -1.0
+        # The stance leg was ahead of the swing leg and now is behind it: the legs swapped at a heel strike.
+        memory[1] = 0.0 if memory[0] > 0.0 > order else memory[1] + 1.0
+        memory[0] = order
+        torques = self.torques(obs)
+        if memory[1] < self.settle_steps:
+            torques[0] = 0.0
+        return torques
+
     def torques(self, obs: np.ndarray) -> np.ndarray:
         phase = self.view.load(obs)
         if phase != SINGLE and self.heel_strike_in_progress(obs, phase):
             # The analytic heel strike lifts the trailing foot at once; MuJoCo's contacts take a few milliseconds
-            # to, and a foot can roll onto its toe meanwhile. Walk on as in single support, lifting that toe.
+            # to, and a foot can roll onto its toe meanwhile. Walk on as in single support: on soft impacts
+            # leaving the trailing foot to the impact, else lifting its toe.
+            if self.soft_impacts:
+                return np.zeros(3)
             hip = hip_torque_inside_cone(self.view, self.swing_hip_torque(obs), 0.0, self.push.friction_margin)
             lift = toe_lift_torque(self.view, hip, 0.0) if phase == PUSH_OFF else 0.0
             return np.array([hip, 0.0, lift])

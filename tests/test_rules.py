@@ -15,8 +15,10 @@ from biped_envs.tasks import THESIS_VIRTUAL_SLOPE_STATE
 
 def run_episode(env, policy, seed, max_steps=None, on_step=None):
     obs, info = env.reset(seed=seed)
+    state, start = None, np.ones(1, dtype=bool)
     for _ in range(max_steps or 10**9):
-        action, _ = policy.predict(obs, deterministic=True)
+        action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
+        start = np.zeros(1, dtype=bool)
         obs, _, terminated, truncated, info = env.step(action)
         if on_step is not None:
             on_step(obs, info)
@@ -84,7 +86,9 @@ def test_ankle_push_off_brings_the_centre_of_mass_past_the_front_ankle_without_s
 
 
 @pytest.mark.parametrize("env_id, target", [("biped_envs/CompassGaitStart-v0", 0.9),
-                                            ("biped_envs/CompassGaitWalk-v0", 0.9)])
+                                            ("biped_envs/CompassGaitWalk-v0", 0.9),
+                                            ("biped_envs/FootedWalkerStart-v0", 0.8),
+                                            ("biped_envs/FootedWalkerWalk-v0", 0.9)])
 def test_thesis_controller_starts_and_walks(env_id, target):
     env = gym.make(env_id)
     policy = rule_baselines.make("thesis", env)
@@ -110,6 +114,32 @@ def test_predict_accepts_a_batch_of_observations():
     batch, _ = policy.predict(np.stack([obs, obs, obs]))
     assert batch.shape == (3, 3) and batch.dtype == np.float32
     assert np.array_equal(batch[1], single) and env.action_space.contains(single)
+
+
+def test_thesis_remembers_the_last_heel_strike_in_sb3_state_and_holds_the_hip_after_it():
+    """On MuJoCo's soft impacts the rule keeps the hip torque at zero for ``impact_settle_time`` after the legs swap;
+    the count lives in ``state``, reset by ``episode_start``; the analytic walker's rule is memoryless."""
+    env = gym.make("biped_envs/FootedWalkerWalk-v0")
+    policy = rule_baselines.make("thesis", env)
+    assert policy.memory_size == 2 and policy.settle_steps == 4
+    before, after = np.zeros(8), np.zeros(8)
+    before[:4] = (0.14, -0.14, 0.8, 0.6)   # stance leg ahead of the swing leg: just before a heel strike
+    after[:4] = (-0.14, 0.15, 0.8, 0.7)    # legs swapped
+    _, state = policy.predict(before, episode_start=np.array([True]))
+    assert state.shape == (2,) and state[0] == 1.0
+    held, state = policy.predict(after, state=state, episode_start=np.array([False]))
+    assert held[0] == 0.0 and state[1] == 0.0
+    fresh, _ = policy.predict(after)  # no memory of the swap: the swing servo acts
+    assert fresh[0] < 0.0
+    for _ in range(policy.settle_steps - 1):
+        held, state = policy.predict(after, state=state)
+        assert held[0] == 0.0
+    released, _ = policy.predict(after, state=state)
+    assert released[0] == fresh[0]
+    batch, states = policy.predict(np.stack([before, after]), state=np.stack([state, state]),
+                                   episode_start=np.array([True, False]))
+    assert states.shape == (2, 2) and states[0, 1] == policy.settle_steps + 1
+    assert rule_baselines.make("thesis", gym.make("biped_envs/CompassGaitWalk-v0")).memory_size == 0
 
 
 def test_unknown_rule_and_bad_parameters_raise_value_error():
