@@ -158,6 +158,29 @@ def test_heel_strike_never_gains_kinetic_energy():
         assert kinetic_energy(th2, th1, w1, w2, P) <= kinetic_energy(th1, th2, dth1, dth2, P) + 1e-12
 
 
+def test_back_landing_is_the_mirrored_heel_strike_and_conserves_both_angular_momenta():
+    """Rolling back, the foot behind lands: the same impact in the original frame, not a stop. Both momenta the
+    heel strike conserves are conserved, no kinetic energy is gained, and the walker rolls on over the landing
+    foot when the front foot lifts (the mirrored lift-off condition), else it stands."""
+    rolled_on = 0
+    for alpha, _, rate1, rate2 in random_pre_impact_states(100, seed=5):
+        th1, th2, dth1, dth2 = -alpha, alpha, -rate1, -rate2  # the mirror image of a pre-impact state
+        s = wk.new_walker_state()
+        s[[TH_ST, TH_SW, DTH_ST, DTH_SW]] = th1, th2, dth1, dth2
+        wk._back_landing(s, P)
+        if s[wk.MODE] == wk.REST:
+            continue
+        rolled_on += 1
+        _, about_landing_foot, trailing_about_hip, _ = _impact_momenta(th1, th2, dth1, dth2, P)
+        after_foot, _, _, after_trailing = _impact_momenta(s[TH_ST], s[TH_SW], s[DTH_ST], s[DTH_SW], P)
+        assert (s[TH_ST], s[TH_SW]) == (th2, th1) and s[wk.STEPS] == 0
+        assert after_foot == pytest.approx(about_landing_foot, abs=1e-10)
+        assert after_trailing == pytest.approx(trailing_about_hip, abs=1e-10)
+        assert kinetic_energy(th2, th1, s[DTH_ST], s[DTH_SW], P) <= kinetic_energy(th1, th2, dth1, dth2, P) + 1e-12
+        assert s[DTH_ST] + s[DTH_SW] < 0.0  # the front foot rises: L sin α (w1 + w2) mirrored
+    assert rolled_on > 50
+
+
 def test_heel_strike_matches_goswami_closed_form():
     """Goswami, Thuilot and Espiau (1996) Q⁺ θ̇⁺ = Q⁻ θ̇⁻, rewritten in (stance, swing) order: a second derivation."""
     mh, m, L, a = PARAMS.hip_mass, PARAMS.leg_mass, PARAMS.leg_length, PARAMS.leg_com

@@ -233,22 +233,25 @@ def test_a_full_stop_puts_the_walker_at_rest_on_both_feet_where_it_struck():
 
 
 @pytest.mark.parametrize("walker", ("CompassWalker", "FootedWalker"))
-def test_a_walker_rolling_back_lands_on_the_foot_behind_as_the_analytic_walker_does(walker):
-    """The swing foot's contacts are off only while it scuffs forward: rolling back, it lands behind (the analytic
-    back landing, 0.13 s after this start) instead of passing through the ground. MuJoCo's walker then rolls on over
-    that foot (the stance leg, now the rear one, has θ_st > 0); the analytic one comes to rest on both feet."""
+def test_a_walker_rolling_back_lands_on_the_foot_behind_and_rolls_on_as_the_analytic_walker_does(walker):
+    """The swing foot's contacts are off only while it scuffs forward: rolling back, the walker lands on the foot
+    behind (the analytic back landing, 0.13 s after this start) and rolls on over it, its front foot lifting, with
+    the rates of the analytic mirrored impact law."""
     start = (-0.05, 0.2, -0.6, 0.0)
-    landing_steps = []
+    landings = []
     for env in (gym.make("biped_envs/CompassGaitWalk-v0", init_state=start),
                 make(f"biped_envs/{walker}Walk-v0", init_state=start)):
         env.reset(seed=0)
         for step in range(1, 100):
             obs, _, terminated, _, info = env.step(np.zeros(3, dtype=np.float32))
-            if info["phase"] == "double" or obs[0] > 0.0 or terminated:
+            if obs[0] > 0.0 or terminated:  # the stance leg is the rear one: hip ahead of its foot
                 break
-        assert not terminated
-        landing_steps.append(step)
-    assert landing_steps[0] == 13 and abs(landing_steps[1] - 13) <= 2
+        assert not terminated and info["phase"] == "single" and info["steps_taken"] == 0
+        landings.append((step, obs[:4]))
+    (analytic_step, analytic), (mujoco_step, mujoco) = landings
+    assert analytic_step == 13 and abs(mujoco_step - analytic_step) <= 1
+    assert analytic[2] < 0.0 and analytic[3] < 0.0  # rolling back on the rear foot
+    assert np.allclose(mujoco[:2], analytic[:2], atol=0.01) and np.allclose(mujoco[2:], analytic[2:], atol=0.08)
 
 
 # ---------------------------------------------------------------------------------------- rules, rendering

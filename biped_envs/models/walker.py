@@ -11,7 +11,10 @@ Transitions, all located exactly inside the control step:
 - heel strike (swing foot lands ahead, past mid-stance): plastic impact, legs swap, single support continues on the
   new leg. If the trailing foot would be driven into the ground by the impact, both feet stay down: the rigid
   triangle absorbs all motion and the walker comes to ``REST``.
-- the swing foot lands behind while the walker rolls back: ``REST`` (the same plastic double-support impact).
+- the swing foot lands behind while the walker rolls back (back landing): the mirror image of a heel strike, so the
+  same impact law on the mirrored state (x → −x: every angle and rate changes sign). Single support continues on
+  the landing foot, rolling back, if the front foot leaves the ground; ``REST`` if the impact would drive it in.
+  A back landing is not a step (``STEPS`` counts heel strikes ahead).
 - ``REST`` → ``PUSH_OFF`` when the rear ankle torque would move the rear centre of pressure past the toe;
   ``REST`` → ``SINGLE`` when a foot's normal force vanishes (the controller lifts it).
 - ``PUSH_OFF`` → ``SINGLE`` when the rear toe's normal force reaches zero; → ``REST`` when the rear heel comes down.
@@ -132,6 +135,18 @@ def _heel_strike(s, p):
 
 
 @njit(cache=True)
+def _back_landing(s, p):
+    """The heel strike of the walker mirrored front to back: the impact law is the same (it holds whatever the
+    direction of travel), applied with every angle and rate negated; the landing foot becomes the stance foot."""
+    w1, w2 = heel_strike_rates(-s[TH_ST], -s[TH_SW], -s[DTH_ST], -s[DTH_SW], p)
+    _swap_legs(s, p)
+    s[DTH_ST] = -w1
+    s[DTH_SW] = -w2
+    if w1 + w2 <= 0.0:  # the front foot would be driven into the ground: both feet stay down
+        come_to_rest(s)
+
+
+@njit(cache=True)
 def _rear_ankle_x(s, p):
     L = p[LEG_LENGTH]
     return L * (math.sin(s[TH_ST]) - math.sin(s[TH_SW]))
@@ -189,7 +204,7 @@ def _apply_event(s, system, event, p):
         if event == sy.HEEL_STRIKE:
             _heel_strike(s, p)
         elif event == sy.BACK_LANDING:
-            come_to_rest(s)
+            _back_landing(s, p)
         elif event == sy.HIP_GROUND:
             _fall(s, FELL_HIP_GROUND)
         elif event == sy.LIFT_OFF:
