@@ -5,7 +5,7 @@
 
 Four parts: the rules × envs table (success, distance, speed, cost of transport, falls by reason, ZMP
 violations, slips); the push-off onset torque from rest against the ankle limit on each walker's feet (why rule
-1 cannot start most of the MuJoCo walkers' Start stances); the virtual-slope walker's ZMP range against
+1 cannot start most of the knee and torso walkers' Start stances); the virtual-slope walker's ZMP range against
 φ = 1°…5° (thesis Fig. 4.5); and the spring-damper walker's walking and ZMP range over a grid of ankle and hip
 stiffnesses (thesis Fig. 4.6).
 Every number in the report comes from this script; the file is never edited by hand.
@@ -170,7 +170,8 @@ def write_report(out: Path, episodes: int) -> None:
         "the way to its heel (the `thesis` rule's heel assist), and the share of the Start task's stances where",
         "1.05 × the assisted onset is inside the ankle limit. Below α = asin(toe / L) the onset lifts the front",
         "foot instead, and the weight shift onto the front foot needs its centre of pressure L sin α behind the",
-        "ankle, beyond a 0.10 m heel: no stance there can start with rule 1.",
+        "ankle: on a foot whose heel is shorter than its toe (Table 6.1's, on the knee and torso walkers: 0.10 m",
+        "heel, 0.20 m toe) no stance with heel < L sin α < toe can start with rule 1.",
         "",
         "| env | toe (m) | heel (m) | limit (N·m) | " + " | ".join(f"α = {a:.2f}" for a in onsets[0]["half_angles"])
         + " | startable |",
