@@ -57,7 +57,10 @@ def trained(folder: Path, timesteps: float) -> bool:
 
 
 def training_seconds(folder: Path) -> float:
-    """Training wall time of a kept agent: the last row of its wallclock.csv."""
+    """Training wall time of a kept agent: the last row of its wallclock.csv (NaN if the agent is gone, e.g. deleted
+    to be retrained)."""
+    if not (folder / "wallclock.csv").exists():
+        return float("nan")
     rows = (folder / "wallclock.csv").read_text().strip().splitlines()
     return float(rows[-1].split(",")[1]) if len(rows) > 1 else float("nan")
 
