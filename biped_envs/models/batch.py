@@ -28,6 +28,7 @@ import numpy as np
 from numba import config, njit
 
 from biped_envs.models import walker as wk
+from biped_envs.models.integrator import new_workspace
 from biped_envs.models.compass_gait import BETA, DBETA, DTH_ST, DTH_SW, TH_ST, TH_SW
 from biped_envs.models.params import LEG_LENGTH
 
@@ -43,6 +44,12 @@ N_READOUT = 12
 @njit(cache=True)
 def walker_readout(s, u, p, out):
     """Fill ``out`` (``N_READOUT``) with the readout of the walker array ``s`` under the last inputs ``u``."""
+    walker_readout_ws(s, u, p, out, new_workspace())
+
+
+@njit(cache=True)
+def walker_readout_ws(s, u, p, out, ws):
+    """``walker_readout`` with the scratch ``ws`` (``integrator.new_workspace``)."""
     mode = s[wk.MODE]
     out[0] = s[TH_ST]
     out[1] = s[TH_SW]
@@ -55,7 +62,7 @@ def walker_readout(s, u, p, out):
     L = p[LEG_LENGTH]
     out[HIP_X] = s[wk.STANCE_X] + L * math.sin(s[TH_ST])
     out[HIP_VX] = L * math.cos(s[TH_ST]) * s[DTH_ST]
-    zmp, inside = wk.contact_summary(s, u, p)
+    zmp, inside = wk.contact_summary_ws(s, u, p, ws)
     out[ZMP] = zmp
     out[ZMP_IN_SUPPORT] = 1.0 if inside else 0.0
 
@@ -76,9 +83,13 @@ def _forget_pool() -> None:
 os.register_at_fork(after_in_child=_forget_pool)
 
 
-def step_walkers(S, U, p, dt, max_substep):
-    """``walker_step`` on every row of ``S`` (in place) under the inputs of the same row of ``U``."""
-    _in_chunks(_step_rows, (S, U), (p, dt, max_substep))
+def step_walkers(S, U, p, dt, max_substep, R=None):
+    """``walker_step`` on every row of ``S`` (in place) under the inputs of the same row of ``U``; with ``R``
+    (``n × N_READOUT``) also the readout of each row after its step, in the same pass."""
+    if R is None:
+        _in_chunks(_step_rows, (S, U), (p, dt, max_substep))
+    else:
+        _in_chunks(_step_read_rows, (S, U, R), (p, dt, max_substep))
 
 
 def read_walkers(S, U, p, R):
@@ -104,11 +115,21 @@ def _in_chunks(kernel, rows: tuple[np.ndarray, ...], shared: tuple) -> None:
 
 @njit(nogil=True, cache=True)
 def _step_rows(S, U, p, dt, max_substep):
+    ws = new_workspace()
     for i in range(S.shape[0]):
-        wk.walker_step(S[i], U[i], p, dt, max_substep)
+        wk.walker_step_ws(S[i], U[i], p, dt, max_substep, ws)
+
+
+@njit(nogil=True, cache=True)
+def _step_read_rows(S, U, R, p, dt, max_substep):
+    ws = new_workspace()
+    for i in range(S.shape[0]):
+        wk.walker_step_ws(S[i], U[i], p, dt, max_substep, ws)
+        walker_readout_ws(S[i], U[i], p, R[i], ws)
 
 
 @njit(nogil=True, cache=True)
 def _read_rows(S, U, R, p):
+    ws = new_workspace()
     for i in range(S.shape[0]):
-        walker_readout(S[i], U[i], p, R[i])
+        walker_readout_ws(S[i], U[i], p, R[i], ws)

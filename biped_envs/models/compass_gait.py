@@ -100,11 +100,10 @@ def leg_dynamics(th1, th2, dth1, dth2, p):
 
 
 @njit(cache=True, inline='always')
-def single_support_accel(x, u, p):
-    """Leg angular accelerations in single support under the inputs ``u``."""
-    th1, th2, dth1, dth2 = x[TH_ST], x[TH_SW], x[DTH_ST], x[DTH_SW]
-    s1, c1 = math.sin(th1), math.cos(th1)
-    m11, m12, m22, bias1, bias2 = _leg_dynamics_sc(s1, c1, math.sin(th2), math.cos(th2), dth1, dth2, p)
+def single_support_accel_sc(x, u, p, s1, c1, s2, c2):
+    """``single_support_accel`` from the sines and cosines of the leg angles (the kernels share them with the
+    ground reaction and the guards)."""
+    m11, m12, m22, bias1, bias2 = _leg_dynamics_sc(s1, c1, s2, c2, x[DTH_ST], x[DTH_SW], p)
     L = p[LEG_LENGTH]
     push1 = L * (c1 * u[U_PUSH_X] - s1 * u[U_PUSH_Y])
     q1 = u[U_STANCE_ANKLE] - u[U_HIP] + push1 - bias1
@@ -114,11 +113,17 @@ def single_support_accel(x, u, p):
 
 
 @njit(cache=True, inline='always')
-def mass_accelerations(th1, th2, dth1, dth2, ddth1, ddth2, p):
-    """Σ m_i a_i of the three point masses (slope frame), the total rate of change of linear momentum."""
+def single_support_accel(x, u, p):
+    """Leg angular accelerations in single support under the inputs ``u``."""
+    th1, th2 = x[TH_ST], x[TH_SW]
+    return single_support_accel_sc(x, u, p, math.sin(th1), math.cos(th1), math.sin(th2), math.cos(th2))
+
+
+@njit(cache=True, inline='always')
+def mass_accelerations_sc(s1, c1, s2, c2, dth1, dth2, ddth1, ddth2, p):
+    """``mass_accelerations`` from the sines and cosines of the leg angles."""
     mh, m, L, a = p[HIP_MASS], p[LEG_MASS], p[LEG_LENGTH], p[LEG_COM]
     b = L - a
-    s1, c1, s2, c2 = math.sin(th1), math.cos(th1), math.sin(th2), math.cos(th2)
     # d²/dt² of r(θ) = l (sin θ, cos θ) is l (cos θ θ̈ − sin θ θ̇², −sin θ θ̈ − cos θ θ̇²).
     ax1 = c1 * ddth1 - s1 * dth1 * dth1
     ay1 = -s1 * ddth1 - c1 * dth1 * dth1
@@ -130,24 +135,46 @@ def mass_accelerations(th1, th2, dth1, dth2, ddth1, ddth2, p):
 
 
 @njit(cache=True, inline='always')
-def single_support_reaction(x, u, p):
-    """Ground reaction on the stance foot ``(F_x, F_y)`` in single support (Newton: Σ m a = F + F_push + m g)."""
-    dd1, dd2 = single_support_accel(x, u, p)
-    fx, fy = mass_accelerations(x[TH_ST], x[TH_SW], x[DTH_ST], x[DTH_SW], dd1, dd2, p)
+def mass_accelerations(th1, th2, dth1, dth2, ddth1, ddth2, p):
+    """Σ m_i a_i of the three point masses (slope frame), the total rate of change of linear momentum."""
+    return mass_accelerations_sc(math.sin(th1), math.cos(th1), math.sin(th2), math.cos(th2), dth1, dth2, ddth1,
+                                 ddth2, p)
+
+
+@njit(cache=True, inline='always')
+def single_support_reaction_sc(x, u, p, s1, c1, s2, c2, dd1, dd2):
+    """``single_support_reaction`` from the sines and cosines of the leg angles and the accelerations."""
+    fx, fy = mass_accelerations_sc(s1, c1, s2, c2, x[DTH_ST], x[DTH_SW], dd1, dd2, p)
     gx, gy = _gravity_vector(p)
     mtot = p[HIP_MASS] + 2.0 * p[LEG_MASS]
     return fx - mtot * gx - u[U_PUSH_X], fy - mtot * gy - u[U_PUSH_Y]
 
 
 @njit(cache=True, inline='always')
-def single_support_rhs(x, u, p, dx):
-    dd1, dd2 = single_support_accel(x, u, p)
-    dx[:] = 0.0
+def single_support_reaction(x, u, p):
+    """Ground reaction on the stance foot ``(F_x, F_y)`` in single support (Newton: Σ m a = F + F_push + m g)."""
+    th1, th2 = x[TH_ST], x[TH_SW]
+    s1, c1, s2, c2 = math.sin(th1), math.cos(th1), math.sin(th2), math.cos(th2)
+    dd1, dd2 = single_support_accel_sc(x, u, p, s1, c1, s2, c2)
+    return single_support_reaction_sc(x, u, p, s1, c1, s2, c2, dd1, dd2)
+
+
+@njit(cache=True, inline='always')
+def single_support_rates(x, u, dd1, dd2, dx):
+    """The single-support vector field ``dx`` from the accelerations (only the entries the phase moves: the
+    integrator leaves the others alone)."""
     dx[TH_ST] = x[DTH_ST]
     dx[TH_SW] = x[DTH_SW]
     dx[DTH_ST] = dd1
     dx[DTH_SW] = dd2
     dx[WORK] = max(0.0, u[U_STANCE_ANKLE] * x[DTH_ST]) + max(0.0, u[U_HIP] * (x[DTH_SW] - x[DTH_ST]))
+
+
+@njit(cache=True, inline='always')
+def single_support_rhs(x, u, p, dx):
+    dd1, dd2 = single_support_accel(x, u, p)
+    dx[:] = 0.0
+    single_support_rates(x, u, dd1, dd2, dx)
 
 
 @njit(cache=True)
@@ -160,29 +187,36 @@ def push_off_solve(x, u, p):
     [[M, Φ_qᵀ], [Φ_q, 0]] [q̈; λ] = [Q − c − G; Γ − 2k Φ̇ − k² Φ] is solved with Baumgarte rate k; the foot is
     massless, so M has a zero β row and the toe's ground reaction is −λ.
     """
+    return push_off_solve_in(x, u, p, np.empty((5, 5)), np.empty(5))
+
+
+@njit(cache=True, inline='always')
+def push_off_solve_in(x, u, p, kkt, rhs):
+    """``push_off_solve`` with the KKT matrix (5 × 5) and right-hand side (5) in the caller's scratch arrays,
+    which it overwrites: the hot path allocates nothing."""
     th1, th2, beta = x[TH_ST], x[TH_SW], x[BETA]
     dth1, dth2, dbeta = x[DTH_ST], x[DTH_SW], x[DBETA]
     L = p[LEG_LENGTH]
     lt = p[FOOT_TOE]
     k = p[BAUMGARTE]
-    m11, m12, m22, bias1, bias2 = leg_dynamics(th1, th2, dth1, dth2, p)
     s1, c1, s2, c2 = math.sin(th1), math.cos(th1), math.sin(th2), math.cos(th2)
+    m11, m12, m22, bias1, bias2 = _leg_dynamics_sc(s1, c1, s2, c2, dth1, dth2, p)
     sb, cb = math.sin(beta), math.cos(beta)
-    kkt = np.zeros((5, 5))
-    rhs = np.zeros(5)
+    kkt[:, :] = 0.0
     kkt[0, 0] = m11
     kkt[0, 1] = m12
     kkt[1, 0] = m12
     kkt[1, 1] = m22
     # Φ_q: columns ∂Φ/∂θ1, ∂Φ/∂θ2, ∂Φ/∂β.
-    jac = np.empty((2, 3))
-    jac[0, 0], jac[1, 0] = L * c1, -L * s1
-    jac[0, 1], jac[1, 1] = -L * c2, L * s2
-    jac[0, 2], jac[1, 2] = -lt * sb, -lt * cb
-    for r in range(2):
-        for c in range(3):
-            kkt[3 + r, c] = jac[r, c]
-            kkt[c, 3 + r] = jac[r, c]
+    j00, j10 = L * c1, -L * s1
+    j01, j11 = -L * c2, L * s2
+    j02, j12 = -lt * sb, -lt * cb
+    kkt[3, 0] = kkt[0, 3] = j00
+    kkt[3, 1] = kkt[1, 3] = j01
+    kkt[3, 2] = kkt[2, 3] = j02
+    kkt[4, 0] = kkt[0, 4] = j10
+    kkt[4, 1] = kkt[1, 4] = j11
+    kkt[4, 2] = kkt[2, 4] = j12
     u_hip, u_front, u_rear = u[U_HIP], u[U_STANCE_ANKLE], u[U_TRAILING_ANKLE]
     push1 = L * (c1 * u[U_PUSH_X] - s1 * u[U_PUSH_Y])
     rhs[0] = u_front - u_hip + push1 - bias1
@@ -190,8 +224,8 @@ def push_off_solve(x, u, p):
     rhs[2] = -u_rear
     phi_x = L * s1 - L * s2 - (x[TOE_X] - lt * cb)
     phi_y = L * c1 - L * c2 - lt * sb
-    dphi_x = jac[0, 0] * dth1 + jac[0, 1] * dth2 + jac[0, 2] * dbeta
-    dphi_y = jac[1, 0] * dth1 + jac[1, 1] * dth2 + jac[1, 2] * dbeta
+    dphi_x = j00 * dth1 + j01 * dth2 + j02 * dbeta
+    dphi_y = j10 * dth1 + j11 * dth2 + j12 * dbeta
     gamma_x = L * s1 * dth1 * dth1 - L * s2 * dth2 * dth2 + lt * cb * dbeta * dbeta
     gamma_y = L * c1 * dth1 * dth1 - L * c2 * dth2 * dth2 - lt * sb * dbeta * dbeta
     rhs[3] = gamma_x - 2.0 * k * dphi_x - k * k * phi_x
@@ -200,10 +234,9 @@ def push_off_solve(x, u, p):
     return sol[0], sol[1], sol[2], -sol[3], -sol[4]
 
 
-@njit(cache=True)
-def push_off_rhs(x, u, p, dx):
-    dd1, dd2, ddb, _, _ = push_off_solve(x, u, p)
-    dx[:] = 0.0
+@njit(cache=True, inline='always')
+def push_off_rates(x, u, dd1, dd2, ddb, dx):
+    """The four-bar's vector field ``dx`` from its accelerations (the entries the phase moves)."""
     dx[TH_ST] = x[DTH_ST]
     dx[TH_SW] = x[DTH_SW]
     dx[BETA] = x[DBETA]
@@ -215,13 +248,26 @@ def push_off_rhs(x, u, p, dx):
 
 
 @njit(cache=True)
-def push_off_reactions(x, u, p):
-    """Ground reactions ``(F_front_x, F_front_y, F_toe_x, F_toe_y)`` in the four-bar double support."""
-    dd1, dd2, _, toe_x, toe_y = push_off_solve(x, u, p)
+def push_off_rhs(x, u, p, dx):
+    dd1, dd2, ddb, _, _ = push_off_solve(x, u, p)
+    dx[:] = 0.0
+    push_off_rates(x, u, dd1, dd2, ddb, dx)
+
+
+@njit(cache=True, inline='always')
+def push_off_reactions_from(x, u, p, dd1, dd2, toe_x, toe_y):
+    """``push_off_reactions`` from the solution of ``push_off_solve``."""
     fx, fy = mass_accelerations(x[TH_ST], x[TH_SW], x[DTH_ST], x[DTH_SW], dd1, dd2, p)
     gx, gy = _gravity_vector(p)
     mtot = p[HIP_MASS] + 2.0 * p[LEG_MASS]
     return (fx - mtot * gx - u[U_PUSH_X] - toe_x, fy - mtot * gy - u[U_PUSH_Y] - toe_y, toe_x, toe_y)
+
+
+@njit(cache=True)
+def push_off_reactions(x, u, p):
+    """Ground reactions ``(F_front_x, F_front_y, F_toe_x, F_toe_y)`` in the four-bar double support."""
+    dd1, dd2, _, toe_x, toe_y = push_off_solve(x, u, p)
+    return push_off_reactions_from(x, u, p, dd1, dd2, toe_x, toe_y)
 
 
 @njit(cache=True)
@@ -235,6 +281,12 @@ def rest_reactions(x, u, p):
     The push acts at the hip, so it enters only the force balance. (Thesis ch. 5.1.4 solves the symmetric,
     torque-free case; its printed R_x lacks a factor tan α on the leg-mass term: R_x = tan α (m g a / L + M g / 2).)
     """
+    return rest_reactions_in(x, u, p, np.empty((4, 4)), np.empty(4))
+
+
+@njit(cache=True, inline='always')
+def rest_reactions_in(x, u, p, a_mat, rhs):
+    """``rest_reactions`` with the 4 × 4 matrix and right-hand side in the caller's scratch arrays."""
     th1, th2 = x[TH_ST], x[TH_SW]
     m, L, a = p[LEG_MASS], p[LEG_LENGTH], p[LEG_COM]
     b = L - a
@@ -242,8 +294,7 @@ def rest_reactions(x, u, p):
     gamma = p[SLOPE]
     gx, gy = _gravity_vector(p)
     mtot = p[HIP_MASS] + 2.0 * m
-    a_mat = np.zeros((4, 4))
-    rhs = np.zeros(4)
+    a_mat[:, :] = 0.0
     # unknowns: R_fx, R_fy, R_rx, R_ry
     a_mat[0, 2], a_mat[0, 3] = -L * math.cos(th2), L * math.sin(th2)
     rhs[0] = m * g * b * math.sin(th2 + gamma) - u[U_TRAILING_ANKLE] - u[U_HIP]

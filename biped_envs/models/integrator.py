@@ -9,6 +9,14 @@ Events: after each substep every guard of the system is checked for a crossing f
 crossing time is then found by the Illinois variant of regula falsi on ``guard(RK8(x0, τ))`` — the guard of the
 actual one-step solution of length τ, not of an interpolant — so the state at the event is as accurate as any
 other integrated state and the result does not depend on where the control steps fall.
+
+Cost: the kernels allocate nothing per step. Their scratch is one workspace array (``new_workspace``) that the
+caller makes once (the batch once per chunk of walkers) and passes down. Only the entries of the state that the
+system moves are integrated (``systems.*_ACTIVE``; the others are carried over unchanged, as the zero vector field
+would), the guards share the accelerations and the sines and cosines with the vector field at the same state, the
+first stage of a substep is the vector field computed with the guards at the end of the previous one, and the
+root finder keeps the state at its last iterate instead of integrating to the event time again. None of this changes
+a number: each value is computed by the same operations as before, only once.
 """
 
 from __future__ import annotations
@@ -18,7 +26,9 @@ import math
 import numpy as np
 from numba import njit
 
-from biped_envs.models.systems import MAX_GUARDS, guard_active, guards, n_guards, rhs
+from biped_envs.models import systems as sy
+from biped_envs.models.compass_gait import N_STATE
+from biped_envs.models.systems import MAX_GUARDS, guard_active, guard_value, guards_and_rhs, n_guards, rhs_in
 
 NO_EVENT = -1
 DIVERGED = -2
@@ -42,49 +52,140 @@ _N_STAGES = 12
 _ROOT_TOL = 1e-14
 _ROOT_MAX_ITER = 60
 
+# Rows of the workspace (``new_workspace``), each ``WS_COLS`` wide.
+_K = 0  # rows 0..11: the stage derivatives (only the active entries are meaningful)
+_STAGE = 12  # the state at the current stage
+_X0 = 13  # the state at the start of the substep
+_X1 = 14  # ... at its end
+_XT = 15  # ... at the root finder's current time
+_XB = 16  # ... at the earliest event found so far
+_KN = 17  # the vector field at _X1, the first stage of the next substep
+_G0 = 18  # guards at _X0
+_G1 = 19  # guards at _X1
+_GT = 20  # scratch for the guards at _XT
+WS_VEC = 21  # scratch right-hand side of the four-bar's KKT solve
+WS_MAT = 22  # rows 22..26: scratch KKT matrix (5 × 5)
+WS_ROWS = 27
+WS_COLS = max(N_STATE, MAX_GUARDS)
+
+
+@njit(cache=True)
+def new_workspace():
+    """Scratch for ``rk8_step_ws``, ``integrate_ws`` and the walker kernels (``WS_ROWS × WS_COLS``); contents
+    are never carried from one call to the next."""
+    return np.empty((WS_ROWS, WS_COLS))
+
+
+@njit(cache=True, inline='always')
+def _rhs(system, x, u, p, dx, ws):
+    sy.rhs_in(system, x, u, p, dx, ws[WS_MAT:WS_MAT + 5, :5], ws[WS_VEC, :5])
+
+
+@njit(cache=True, inline='always')
+def _guards_and_rhs(system, x, u, p, g, dx, ws):
+    guards_and_rhs(system, x, u, p, g, dx, ws[WS_MAT:WS_MAT + 5, :5], ws[WS_VEC, :5])
+
+
+@njit(cache=True, inline='always')
+def _rk8_active(system, active, x, u, p, h, out, ws):
+    """The RK8 step of the entries ``active`` (a tuple, so that each loop has a fixed length); the other entries of
+    ``out`` are those of ``x``. ``ws[_K]`` must hold the vector field at ``x``; the stages go to the rows after it.
+    The stage sums are written out without the formula's zero coefficients, term by term in the order of the full
+    sums, so that they are the same numbers."""
+    stage = ws[_STAGE]
+    for i in range(x.shape[0]):
+        stage[i] = x[i]
+    for i in active:
+        stage[i] = x[i] + h * (_A[1, 0] * ws[0, i])
+    _rhs(system, stage, u, p, ws[1], ws)
+    for i in active:
+        stage[i] = x[i] + h * (_A[2, 0] * ws[0, i] + _A[2, 1] * ws[1, i])
+    _rhs(system, stage, u, p, ws[2], ws)
+    for i in active:
+        stage[i] = x[i] + h * (_A[3, 0] * ws[0, i] + _A[3, 2] * ws[2, i])
+    _rhs(system, stage, u, p, ws[3], ws)
+    for i in active:
+        stage[i] = x[i] + h * (_A[4, 0] * ws[0, i] + _A[4, 2] * ws[2, i] + _A[4, 3] * ws[3, i])
+    _rhs(system, stage, u, p, ws[4], ws)
+    for i in active:
+        stage[i] = x[i] + h * (_A[5, 0] * ws[0, i] + _A[5, 3] * ws[3, i] + _A[5, 4] * ws[4, i])
+    _rhs(system, stage, u, p, ws[5], ws)
+    for i in active:
+        stage[i] = x[i] + h * (_A[6, 0] * ws[0, i] + _A[6, 3] * ws[3, i] + _A[6, 4] * ws[4, i]
+                            + _A[6, 5] * ws[5, i])
+    _rhs(system, stage, u, p, ws[6], ws)
+    for i in active:
+        stage[i] = x[i] + h * (_A[7, 0] * ws[0, i] + _A[7, 3] * ws[3, i] + _A[7, 4] * ws[4, i] + _A[7, 5] * ws[5, i]
+                            + _A[7, 6] * ws[6, i])
+    _rhs(system, stage, u, p, ws[7], ws)
+    for i in active:
+        stage[i] = x[i] + h * (_A[8, 0] * ws[0, i] + _A[8, 3] * ws[3, i] + _A[8, 4] * ws[4, i] + _A[8, 5] * ws[5, i]
+                            + _A[8, 6] * ws[6, i] + _A[8, 7] * ws[7, i])
+    _rhs(system, stage, u, p, ws[8], ws)
+    for i in active:
+        stage[i] = x[i] + h * (_A[9, 0] * ws[0, i] + _A[9, 3] * ws[3, i] + _A[9, 4] * ws[4, i] + _A[9, 5] * ws[5, i]
+                            + _A[9, 6] * ws[6, i] + _A[9, 7] * ws[7, i] + _A[9, 8] * ws[8, i])
+    _rhs(system, stage, u, p, ws[9], ws)
+    for i in active:
+        stage[i] = x[i] + h * (_A[10, 0] * ws[0, i] + _A[10, 3] * ws[3, i] + _A[10, 4] * ws[4, i]
+                            + _A[10, 5] * ws[5, i] + _A[10, 6] * ws[6, i] + _A[10, 7] * ws[7, i]
+                            + _A[10, 8] * ws[8, i] + _A[10, 9] * ws[9, i])
+    _rhs(system, stage, u, p, ws[10], ws)
+    for i in active:
+        stage[i] = x[i] + h * (_A[11, 0] * ws[0, i] + _A[11, 3] * ws[3, i] + _A[11, 4] * ws[4, i]
+                            + _A[11, 5] * ws[5, i] + _A[11, 6] * ws[6, i] + _A[11, 7] * ws[7, i]
+                            + _A[11, 8] * ws[8, i] + _A[11, 9] * ws[9, i] + _A[11, 10] * ws[10, i])
+    _rhs(system, stage, u, p, ws[11], ws)
+    for i in range(x.shape[0]):
+        out[i] = x[i]
+    for i in active:
+        out[i] = x[i] + h * (_B[0] * ws[0, i] + _B[5] * ws[5, i] + _B[6] * ws[6, i] + _B[7] * ws[7, i]
+                          + _B[8] * ws[8, i] + _B[9] * ws[9, i] + _B[10] * ws[10, i] + _B[11] * ws[11, i])
+
+
+@njit(cache=True)
+def _rk8(system, x, u, p, h, out, ws):
+    if system == sy.SINGLE_SUPPORT:
+        _rk8_active(system, sy.SINGLE_SUPPORT_ACTIVE, x, u, p, h, out, ws)
+    elif system == sy.PUSH_OFF:
+        _rk8_active(system, sy.PUSH_OFF_ACTIVE, x, u, p, h, out, ws)
+    elif system == sy.SIMPLEST_WALKER:
+        _rk8_active(system, sy.SIMPLEST_WALKER_ACTIVE, x, u, p, h, out, ws)
+    else:
+        _rk8_active(system, sy.RIMLESS_WHEEL_ACTIVE, x, u, p, h, out, ws)
+
 
 @njit(cache=True)
 def rk8_step(system, x, u, p, h, out):
-    """One step of length ``h`` of the 8th-order Dormand–Prince formula, written to ``out``."""
-    n = x.shape[0]
-    k = np.empty((_N_STAGES, n))
-    stage = np.empty(n)
-    rhs(system, x, u, p, k[0])
-    for s in range(1, _N_STAGES):
-        for i in range(n):
-            acc = 0.0
-            for j in range(s):
-                acc += _A[s, j] * k[j, i]
-            stage[i] = x[i] + h * acc
-        rhs(system, stage, u, p, k[s])
-    for i in range(n):
-        acc = 0.0
-        for s in range(_N_STAGES):
-            acc += _B[s] * k[s, i]
-        out[i] = x[i] + h * acc
+    """One step of length ``h`` of the 8th-order Dormand–Prince formula, written to ``out`` (``N_STATE``)."""
+    rk8_step_ws(system, x, u, p, h, out, new_workspace())
 
 
 @njit(cache=True)
-def _guard_at(system, index, x0, u, p, tau, xt, g):
-    rk8_step(system, x0, u, p, tau, xt)
-    guards(system, xt, u, p, g)
-    return g[index]
+def rk8_step_ws(system, x, u, p, h, out, ws):
+    """``rk8_step`` with the scratch ``ws`` (``new_workspace``)."""
+    _rhs(system, x, u, p, ws[_K], ws)
+    _rk8(system, x, u, p, h, out, ws)
 
 
 @njit(cache=True)
-def _locate_crossing(system, index, x0, u, p, h, g_start, g_end):
-    """Time τ in [0, h] at which guard ``index`` crosses zero (Illinois regula falsi on the RK8 solution)."""
-    xt = np.empty(x0.shape[0])
-    g = np.empty(MAX_GUARDS)
+def _locate_crossing(system, index, x0, u, p, h, g_start, g_end, ws):
+    """Time τ in [0, h] at which guard ``index`` crosses zero (Illinois regula falsi on the RK8 solution).
+
+    ``ws[_K]`` holds the vector field at ``x0``; on return ``ws[_XT]`` holds the RK8 solution at τ."""
+    xt = ws[_XT]
+    g = ws[_GT]
     lo, hi = 0.0, h
     g_lo, g_hi = g_start, g_end
     if g_lo == 0.0:
+        _rk8(system, x0, u, p, 0.0, xt, ws)
         return 0.0
     side = 0
     tau = hi
     for _ in range(_ROOT_MAX_ITER):
         tau = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
-        g_tau = _guard_at(system, index, x0, u, p, tau, xt, g)
+        _rk8(system, x0, u, p, tau, xt, ws)
+        g_tau = guard_value(system, index, xt, u, p, g)
         if g_tau == 0.0 or hi - lo < _ROOT_TOL:
             break
         if (g_tau > 0.0) == (g_lo > 0.0):
@@ -110,41 +211,62 @@ def integrate(system, x, u, p, duration, max_substep, out):
     integrated and the index of the guard that fired (``NO_EVENT`` if none, ``DIVERGED`` if the state stopped being
     finite, in which case ``out`` holds the last finite state). ``out`` receives the final state.
     """
+    ws = new_workspace()
+    prepare(system, x, u, p, ws)
+    return integrate_prepared(system, x, u, p, duration, max_substep, out, ws)
+
+
+@njit(cache=True)
+def prepare(system, x, u, p, ws):
+    """Guards (into ``ws[_G0]``, returned) and vector field at ``x``: what ``integrate_prepared`` starts from."""
+    g0 = ws[_G0]
+    _guards_and_rhs(system, x, u, p, g0, ws[_K], ws)
+    return g0
+
+
+@njit(cache=True)
+def integrate_prepared(system, x, u, p, duration, max_substep, out, ws):
+    """``integrate`` after ``prepare(system, x, u, p, ws)``; ``out`` may be ``x`` itself."""
     n = x.shape[0]
     m = n_guards(system)
-    out[:] = x
+    x0, x1, xb = ws[_X0], ws[_X1], ws[_XB]
+    g0, g1 = ws[_G0], ws[_G1]
+    for i in range(n):
+        x0[i] = x[i]
     if duration <= 0.0:
+        out[:] = x0[:n]
         return 0.0, NO_EVENT
     n_sub = max(1, int(math.ceil(duration / max_substep - 1e-9)))
     h = duration / n_sub
-    g0 = np.empty(MAX_GUARDS)
-    g1 = np.empty(MAX_GUARDS)
-    x0 = out.copy()
-    x1 = np.empty(n)
-    guards(system, x0, u, p, g0)
     t = 0.0
-    for _ in range(n_sub):
-        rk8_step(system, x0, u, p, h, x1)
+    for sub in range(n_sub):
+        if sub > 0:
+            for i in range(n):
+                ws[_K, i] = ws[_KN, i]
+        _rk8(system, x0, u, p, h, x1, ws)
         for i in range(n):
             if not math.isfinite(x1[i]):
-                out[:] = x0
+                out[:] = x0[:n]
                 return t, DIVERGED
-        guards(system, x1, u, p, g1)
+        _guards_and_rhs(system, x1, u, p, g1, ws[_KN], ws)
         best_tau = h + 1.0
         best = NO_EVENT
         for j in range(m):
             if g0[j] >= 0.0 and g1[j] < 0.0:
-                tau = _locate_crossing(system, j, x0, u, p, h, g0[j], g1[j])
+                tau = _locate_crossing(system, j, x0, u, p, h, g0[j], g1[j], ws)
                 if tau < best_tau:
-                    rk8_step(system, x0, u, p, tau, out)
-                    if guard_active(system, j, out, u, p):
+                    if guard_active(system, j, ws[_XT], u, p):
                         best_tau = tau
                         best = j
+                        for i in range(n):
+                            xb[i] = ws[_XT, i]
         if best != NO_EVENT:
-            rk8_step(system, x0, u, p, best_tau, out)
+            out[:] = xb[:n]
             return t + best_tau, best
-        x0[:] = x1
-        g0[:] = g1
+        for i in range(n):
+            x0[i] = x1[i]
+        for j in range(m):
+            g0[j] = g1[j]
         t += h
-    out[:] = x0
+    out[:] = x0[:n]
     return duration, NO_EVENT

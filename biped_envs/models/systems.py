@@ -13,13 +13,22 @@ from numba import njit
 
 from biped_envs.models.compass_gait import (
     BETA,
+    DBETA,
     DTH_ST,
+    DTH_SW,
     TH_ST,
     TH_SW,
     U_STANCE_ANKLE,
+    WORK,
+    push_off_rates,
     push_off_reactions,
+    push_off_reactions_from,
     push_off_rhs,
+    push_off_solve_in,
+    single_support_accel_sc,
+    single_support_rates,
     single_support_reaction,
+    single_support_reaction_sc,
     single_support_rhs,
 )
 from biped_envs.models.params import FOOT_HEEL, FOOT_TOE, FRICTION, GRAVITY, HIP_MASS, LEG_MASS, RW_SPOKES
@@ -32,6 +41,13 @@ SIMPLEST_WALKER = 2
 RIMLESS_WHEEL = 3
 
 MAX_GUARDS = 8
+
+# The entries of the state vector each system moves (its vector field is zero in the others, which the integrator
+# therefore carries over unchanged instead of integrating).
+SINGLE_SUPPORT_ACTIVE = (TH_ST, TH_SW, DTH_ST, DTH_SW, WORK)
+PUSH_OFF_ACTIVE = (TH_ST, TH_SW, BETA, DTH_ST, DTH_SW, DBETA, WORK)
+SIMPLEST_WALKER_ACTIVE = (TH_ST, TH_SW, DTH_ST, DTH_SW)
+RIMLESS_WHEEL_ACTIVE = (TH_ST, DTH_ST)
 
 # Guards of single support.
 HEEL_STRIKE = 0  # the swing foot lands ahead of the stance foot
@@ -80,6 +96,73 @@ def rhs(system, x, u, p, dx):
 
 
 @njit(cache=True, inline='always')
+def rhs_in(system, x, u, p, dx, mat, vec):
+    """``rhs`` on the hot path: only the active entries of ``dx`` are written, and the four-bar's KKT solve uses
+    the scratch ``mat`` (5 × 5) and ``vec`` (5) instead of allocating."""
+    if system == SINGLE_SUPPORT:
+        th1, th2 = x[TH_ST], x[TH_SW]
+        dd1, dd2 = single_support_accel_sc(x, u, p, math.sin(th1), math.cos(th1), math.sin(th2), math.cos(th2))
+        single_support_rates(x, u, dd1, dd2, dx)
+    elif system == PUSH_OFF:
+        dd1, dd2, ddb, _, _ = push_off_solve_in(x, u, p, mat, vec)
+        push_off_rates(x, u, dd1, dd2, ddb, dx)
+    elif system == SIMPLEST_WALKER:
+        simplest_walker_rhs(x, p, dx)
+    else:
+        rimless_wheel_rhs(x, p, dx)
+
+
+@njit(cache=True, inline='always')
+def guards_and_rhs(system, x, u, p, g, dx, mat, vec):
+    """``guards`` into ``g`` and ``rhs_in`` into ``dx`` at one state: the guards of the walker need the
+    accelerations (the ground reactions do), so the two share them, and the sines and cosines."""
+    if system == SINGLE_SUPPORT:
+        th1, th2 = x[TH_ST], x[TH_SW]
+        s1, c1, s2, c2 = math.sin(th1), math.cos(th1), math.sin(th2), math.cos(th2)
+        dd1, dd2 = single_support_accel_sc(x, u, p, s1, c1, s2, c2)
+        single_support_rates(x, u, dd1, dd2, dx)
+        g[HEEL_STRIKE] = -(th1 + th2)
+        g[BACK_LANDING] = th1 + th2
+        g[HIP_GROUND] = c1
+        fx, fy = single_support_reaction_sc(x, u, p, s1, c1, s2, c2, dd1, dd2)
+        _contact_guards(fx, fy, u[U_STANCE_ANKLE], p, g, LIFT_OFF)
+    elif system == PUSH_OFF:
+        dd1, dd2, ddb, toe_x, toe_y = push_off_solve_in(x, u, p, mat, vec)
+        push_off_rates(x, u, dd1, dd2, ddb, dx)
+        ffx, ffy, tx, ty = push_off_reactions_from(x, u, p, dd1, dd2, toe_x, toe_y)
+        _push_off_guards(x, u, p, ffx, ffy, tx, ty, g)
+    else:
+        guards(system, x, u, p, g)
+        rhs(system, x, u, p, dx)
+
+
+@njit(cache=True, inline='always')
+def guard_value(system, index, x, u, p, g):
+    """Guard ``index`` of ``system`` at ``x`` (``g``: scratch for all of them): the geometric guards of single
+    support without the dynamics the contact guards need."""
+    if system == SINGLE_SUPPORT and index < LIFT_OFF:
+        th1, th2 = x[TH_ST], x[TH_SW]
+        if index == HEEL_STRIKE:
+            return -(th1 + th2)
+        if index == BACK_LANDING:
+            return th1 + th2
+        return math.cos(th1)
+    guards(system, x, u, p, g)
+    return g[index]
+
+
+@njit(cache=True, inline='always')
+def _push_off_guards(x, u, p, ffx, ffy, tx, ty, g):
+    g[TOE_OFF] = ty
+    g[HEEL_DOWN] = x[BETA]
+    g[FRONT_LIFT_OFF] = ffy
+    g[FRONT_SLIP] = p[FRICTION] * ffy - abs(ffx)
+    g[TOE_SLIP] = p[FRICTION] * ty - abs(tx)
+    g[FRONT_ZMP_TOE] = p[FOOT_TOE] * ffy + u[U_STANCE_ANKLE]
+    g[FRONT_ZMP_HEEL] = p[FOOT_HEEL] * ffy - u[U_STANCE_ANKLE]
+
+
+@njit(cache=True, inline='always')
 def _contact_guards(fx, fy, ankle_torque, p, g, offset):
     g[offset] = fy
     g[offset + 1] = p[FRICTION] * fy - abs(fx)
@@ -99,13 +182,7 @@ def guards(system, x, u, p, g):
         _contact_guards(fx, fy, u[U_STANCE_ANKLE], p, g, LIFT_OFF)
     elif system == PUSH_OFF:
         ffx, ffy, tx, ty = push_off_reactions(x, u, p)
-        g[TOE_OFF] = ty
-        g[HEEL_DOWN] = x[BETA]
-        g[FRONT_LIFT_OFF] = ffy
-        g[FRONT_SLIP] = p[FRICTION] * ffy - abs(ffx)
-        g[TOE_SLIP] = p[FRICTION] * ty - abs(tx)
-        g[FRONT_ZMP_TOE] = p[FOOT_TOE] * ffy + u[U_STANCE_ANKLE]
-        g[FRONT_ZMP_HEEL] = p[FOOT_HEEL] * ffy - u[U_STANCE_ANKLE]
+        _push_off_guards(x, u, p, ffx, ffy, tx, ty, g)
     elif system == SIMPLEST_WALKER:
         g[0] = -(th1 + th2)
         g[1] = math.cos(th1)

@@ -40,11 +40,20 @@ from biped_envs.models.compass_gait import (
     U_STANCE_ANKLE,
     U_TRAILING_ANKLE,
     heel_strike_rates,
-    push_off_reactions,
-    rest_reactions,
+    push_off_reactions_from,
+    push_off_solve_in,
+    rest_reactions_in,
     single_support_reaction,
 )
-from biped_envs.models.integrator import DIVERGED, NO_EVENT, integrate
+from biped_envs.models.integrator import (
+    DIVERGED,
+    NO_EVENT,
+    WS_MAT,
+    WS_VEC,
+    integrate_prepared,
+    new_workspace,
+    prepare,
+)
 from biped_envs.models.params import FOOT_HEEL, FOOT_TOE, FRICTION, LEG_LENGTH
 from biped_envs.models import systems as sy
 
@@ -138,9 +147,9 @@ def _rear_ankle_x(s, p):
 
 
 @njit(cache=True)
-def _leave_rest(s, u, p):
+def _leave_rest(s, u, p, ws):
     """Apply the statics of standing on two flat feet; returns True if the walker stays at rest."""
-    ffx, ffy, rfx, rfy = rest_reactions(s, u, p)
+    ffx, ffy, rfx, rfy = rest_reactions_in(s, u, p, ws[WS_MAT:WS_MAT + 4, :4], ws[WS_VEC, :4])
     mu, heel, toe = p[FRICTION], p[FOOT_HEEL], p[FOOT_TOE]
     if rfy <= 0.0:  # the rear foot is unloaded: it lifts and the walker stands on the front foot
         s[MODE] = SINGLE
@@ -170,8 +179,8 @@ def _leave_rest(s, u, p):
 
 @njit(cache=True)
 def _violated_at_start(system, x, u, p, g):
-    """A contact guard already negative under the new inputs fires at the start of the step."""
-    sy.guards(system, x, u, p, g)
+    """A contact guard already negative under the new inputs (``g``: the guards at ``x``) fires at the start of
+    the step."""
     first = sy.LIFT_OFF if system == sy.SINGLE_SUPPORT else sy.TOE_OFF
     for j in range(first, sy.n_guards(system)):
         if system == sy.PUSH_OFF and j == sy.HEEL_DOWN:
@@ -216,27 +225,30 @@ def _apply_event(s, system, event, p):
 @njit(cache=True)
 def walker_step(s, u, p, dt, max_substep):
     """Advance the walker array ``s`` in place by one control step ``dt`` under the held inputs ``u``."""
+    walker_step_ws(s, u, p, dt, max_substep, new_workspace())
+
+
+@njit(cache=True)
+def walker_step_ws(s, u, p, dt, max_substep, ws):
+    """``walker_step`` with the scratch ``ws`` (``integrator.new_workspace``), which a batch makes once."""
     s[HEEL_STRUCK] = 0.0
     s[SLIPPED] = 0.0
-    x = np.empty(N_STATE)
-    out = np.empty(N_STATE)
-    g = np.empty(sy.MAX_GUARDS)
+    x = s[:N_STATE]  # integrated in place
     t_left = dt
     for _ in range(MAX_EVENTS_PER_STEP):
         mode = int(s[MODE])
         if mode == FALLEN or t_left <= 0.0:
             return
         if mode == REST:
-            if _leave_rest(s, u, p):
+            if _leave_rest(s, u, p, ws):
                 return
             continue
         system = sy.SINGLE_SUPPORT if mode == SINGLE else sy.PUSH_OFF
-        x[:] = s[:N_STATE]
+        g = prepare(system, x, u, p, ws)
         event = _violated_at_start(system, x, u, p, g)
         elapsed = 0.0
         if event == NO_EVENT:
-            elapsed, event = integrate(system, x, u, p, t_left, max_substep, out)
-            s[:N_STATE] = out
+            elapsed, event = integrate_prepared(system, x, u, p, t_left, max_substep, x, ws)
         t_left -= elapsed
         if event == NO_EVENT:
             return
@@ -251,6 +263,12 @@ def contact_summary(s, u, p):
     pressure is −τ_ankle / N from its ankle. When no foot carries load (airborne, fallen) it is reported as 0
     with ``False``, so that observations and infos stay finite.
     """
+    return contact_summary_ws(s, u, p, new_workspace())
+
+
+@njit(cache=True)
+def contact_summary_ws(s, u, p, ws):
+    """``contact_summary`` with the scratch ``ws`` (``integrator.new_workspace``)."""
     mode = int(s[MODE])
     heel, toe = p[FOOT_HEEL], p[FOOT_TOE]
     tau_front = u[U_STANCE_ANKLE]
@@ -261,14 +279,15 @@ def contact_summary(s, u, p):
         z = -tau_front / fy
         return z, -heel <= z <= toe
     if mode == PUSH_OFF:
-        _, ffy, _, ty = push_off_reactions(s, u, p)
+        dd1, dd2, _, toe_x, toe_y = push_off_solve_in(s, u, p, ws[WS_MAT:WS_MAT + 5, :5], ws[WS_VEC, :5])
+        _, ffy, _, ty = push_off_reactions_from(s, u, p, dd1, dd2, toe_x, toe_y)
         total = ffy + ty
         if total <= 0.0:
             return 0.0, False
         z = (-tau_front + ty * s[TOE_X]) / total
         return z, s[TOE_X] <= z <= toe
     if mode == REST:
-        _, ffy, _, rfy = rest_reactions(s, u, p)
+        _, ffy, _, rfy = rest_reactions_in(s, u, p, ws[WS_MAT:WS_MAT + 4, :4], ws[WS_VEC, :4])
         total = ffy + rfy
         if total <= 0.0:
             return 0.0, False
