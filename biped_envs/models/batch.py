@@ -47,7 +47,7 @@ def walker_readout(s, u, p, out):
     walker_readout_ws(s, u, p, out, new_workspace())
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def walker_readout_ws(s, u, p, out, ws):
     """``walker_readout`` with the scratch ``ws`` (``integrator.new_workspace``)."""
     mode = s[wk.MODE]
@@ -115,14 +115,22 @@ def _in_chunks(kernel, rows: tuple[np.ndarray, ...], shared: tuple) -> None:
 
 @njit(nogil=True, cache=True)
 def _step_rows(S, U, p, dt, max_substep):
-    ws = new_workspace()
+    _step_rows_ws(S, U, p, dt, max_substep, new_workspace())
+
+
+@njit(nogil=True, cache=True, _nrt=False)
+def _step_rows_ws(S, U, p, dt, max_substep, ws):
     for i in range(S.shape[0]):
         wk.walker_step_ws(S[i], U[i], p, dt, max_substep, ws)
 
 
 @njit(nogil=True, cache=True)
 def _step_read_rows(S, U, R, p, dt, max_substep):
-    ws = new_workspace()
+    _step_read_rows_ws(S, U, R, p, dt, max_substep, new_workspace())
+
+
+@njit(nogil=True, cache=True, _nrt=False)
+def _step_read_rows_ws(S, U, R, p, dt, max_substep, ws):
     for i in range(S.shape[0]):
         wk.walker_step_ws(S[i], U[i], p, dt, max_substep, ws)
         walker_readout_ws(S[i], U[i], p, R[i], ws)
@@ -130,6 +138,10 @@ def _step_read_rows(S, U, R, p, dt, max_substep):
 
 @njit(nogil=True, cache=True)
 def _read_rows(S, U, R, p):
-    ws = new_workspace()
+    _read_rows_ws(S, U, R, p, new_workspace())
+
+
+@njit(nogil=True, cache=True, _nrt=False)
+def _read_rows_ws(S, U, R, p, ws):
     for i in range(S.shape[0]):
         walker_readout_ws(S[i], U[i], p, R[i], ws)

@@ -190,7 +190,7 @@ def push_off_solve(x, u, p):
     return push_off_solve_in(x, u, p, np.empty((5, 5)), np.empty(5))
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def push_off_solve_in(x, u, p, kkt, rhs):
     """``push_off_solve`` with the KKT matrix (5 × 5) and right-hand side (5) in the caller's scratch arrays,
     which it overwrites: the hot path allocates nothing."""
@@ -284,7 +284,7 @@ def rest_reactions(x, u, p):
     return rest_reactions_in(x, u, p, np.empty((4, 4)), np.empty(4))
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def rest_reactions_in(x, u, p, a_mat, rhs):
     """``rest_reactions`` with the 4 × 4 matrix and right-hand side in the caller's scratch arrays."""
     th1, th2 = x[TH_ST], x[TH_SW]

@@ -10,7 +10,10 @@ crossing time is then found by the Illinois variant of regula falsi on ``guard(R
 actual one-step solution of length τ, not of an interpolant — so the state at the event is as accurate as any
 other integrated state and the result does not depend on where the control steps fall.
 
-Cost: the kernels allocate nothing per step. Their scratch is one workspace array (``new_workspace``) that the
+Cost: the kernels allocate nothing per step, and the hot ones are compiled without numba's reference counting
+(``_nrt=False``): every array they see belongs to their caller for the whole call, and counting the references to
+it cost an atomic increment and decrement per array argument per call, about a third of a walker step. They
+return no arrays (an array returned across that boundary would have its count go wrong). Their scratch is one workspace array (``new_workspace``) that the
 caller makes once (the batch once per chunk of walkers) and passes down. Only the entries of the state that the
 system moves are integrated (``systems.*_ACTIVE``; the others are carried over unchanged, as the zero vector field
 would), the guards share the accelerations and the sines and cosines with the vector field at the same state, the
@@ -28,7 +31,7 @@ from numba import njit
 
 from biped_envs.models import systems as sy
 from biped_envs.models.compass_gait import N_STATE
-from biped_envs.models.systems import MAX_GUARDS, guard_active, guard_value, guards_and_rhs, n_guards, rhs_in
+from biped_envs.models.systems import MAX_GUARDS, guard_active_in, guard_value, guards_and_rhs, n_guards, rhs_in
 
 NO_EVENT = -1
 DIVERGED = -2
@@ -60,13 +63,19 @@ _X1 = 14  # ... at its end
 _XT = 15  # ... at the root finder's current time
 _XB = 16  # ... at the earliest event found so far
 _KN = 17  # the vector field at _X1, the first stage of the next substep
-_G0 = 18  # guards at _X0
+WS_G0 = 18  # guards at _X0
 _G1 = 19  # guards at _X1
 _GT = 20  # scratch for the guards at _XT
 WS_VEC = 21  # scratch right-hand side of the four-bar's KKT solve
 WS_MAT = 22  # rows 22..26: scratch KKT matrix (5 × 5)
 WS_ROWS = 27
 WS_COLS = max(N_STATE, MAX_GUARDS)
+
+
+@njit(cache=True, inline='always')
+def _copy(src, dst, n):
+    for i in range(n):
+        dst[i] = src[i]
 
 
 @njit(cache=True)
@@ -143,7 +152,7 @@ def _rk8_active(system, active, x, u, p, h, out, ws):
                           + _B[8] * ws[8, i] + _B[9] * ws[9, i] + _B[10] * ws[10, i] + _B[11] * ws[11, i])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _rk8(system, x, u, p, h, out, ws):
     if system == sy.SINGLE_SUPPORT:
         _rk8_active(system, sy.SINGLE_SUPPORT_ACTIVE, x, u, p, h, out, ws)
@@ -161,14 +170,14 @@ def rk8_step(system, x, u, p, h, out):
     rk8_step_ws(system, x, u, p, h, out, new_workspace())
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def rk8_step_ws(system, x, u, p, h, out, ws):
     """``rk8_step`` with the scratch ``ws`` (``new_workspace``)."""
     _rhs(system, x, u, p, ws[_K], ws)
     _rk8(system, x, u, p, h, out, ws)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _locate_crossing(system, index, x0, u, p, h, g_start, g_end, ws):
     """Time τ in [0, h] at which guard ``index`` crosses zero (Illinois regula falsi on the RK8 solution).
 
@@ -185,7 +194,7 @@ def _locate_crossing(system, index, x0, u, p, h, g_start, g_end, ws):
     for _ in range(_ROOT_MAX_ITER):
         tau = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
         _rk8(system, x0, u, p, tau, xt, ws)
-        g_tau = guard_value(system, index, xt, u, p, g)
+        g_tau = guard_value(system, index, xt, u, p, g, ws[WS_MAT:WS_MAT + 5, :5], ws[WS_VEC, :5])
         if g_tau == 0.0 or hi - lo < _ROOT_TOL:
             break
         if (g_tau > 0.0) == (g_lo > 0.0):
@@ -216,25 +225,22 @@ def integrate(system, x, u, p, duration, max_substep, out):
     return integrate_prepared(system, x, u, p, duration, max_substep, out, ws)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def prepare(system, x, u, p, ws):
-    """Guards (into ``ws[_G0]``, returned) and vector field at ``x``: what ``integrate_prepared`` starts from."""
-    g0 = ws[_G0]
-    _guards_and_rhs(system, x, u, p, g0, ws[_K], ws)
-    return g0
+    """Guards (into ``ws[WS_G0]``) and vector field at ``x``: what ``integrate_prepared`` starts from."""
+    _guards_and_rhs(system, x, u, p, ws[WS_G0], ws[_K], ws)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def integrate_prepared(system, x, u, p, duration, max_substep, out, ws):
     """``integrate`` after ``prepare(system, x, u, p, ws)``; ``out`` may be ``x`` itself."""
     n = x.shape[0]
     m = n_guards(system)
     x0, x1, xb = ws[_X0], ws[_X1], ws[_XB]
-    g0, g1 = ws[_G0], ws[_G1]
-    for i in range(n):
-        x0[i] = x[i]
+    g0, g1 = ws[WS_G0], ws[_G1]
+    _copy(x, x0, n)
     if duration <= 0.0:
-        out[:] = x0[:n]
+        _copy(x0, out, n)
         return 0.0, NO_EVENT
     n_sub = max(1, int(math.ceil(duration / max_substep - 1e-9)))
     h = duration / n_sub
@@ -246,7 +252,7 @@ def integrate_prepared(system, x, u, p, duration, max_substep, out, ws):
         _rk8(system, x0, u, p, h, x1, ws)
         for i in range(n):
             if not math.isfinite(x1[i]):
-                out[:] = x0[:n]
+                _copy(x0, out, n)
                 return t, DIVERGED
         _guards_and_rhs(system, x1, u, p, g1, ws[_KN], ws)
         best_tau = h + 1.0
@@ -255,18 +261,15 @@ def integrate_prepared(system, x, u, p, duration, max_substep, out, ws):
             if g0[j] >= 0.0 and g1[j] < 0.0:
                 tau = _locate_crossing(system, j, x0, u, p, h, g0[j], g1[j], ws)
                 if tau < best_tau:
-                    if guard_active(system, j, ws[_XT], u, p):
+                    if guard_active_in(system, j, ws[_XT], u, p, ws[WS_MAT:WS_MAT + 5, :5], ws[WS_VEC, :5]):
                         best_tau = tau
                         best = j
-                        for i in range(n):
-                            xb[i] = ws[_XT, i]
+                        _copy(ws[_XT], xb, n)
         if best != NO_EVENT:
-            out[:] = xb[:n]
+            _copy(xb, out, n)
             return t + best_tau, best
-        for i in range(n):
-            x0[i] = x1[i]
-        for j in range(m):
-            g0[j] = g1[j]
+        _copy(x1, x0, n)
+        _copy(g1, g0, m)
         t += h
-    out[:] = x0[:n]
+    _copy(x0, out, n)
     return duration, NO_EVENT

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from biped_envs.models.compass_gait import (
@@ -132,12 +133,12 @@ def guards_and_rhs(system, x, u, p, g, dx, mat, vec):
         ffx, ffy, tx, ty = push_off_reactions_from(x, u, p, dd1, dd2, toe_x, toe_y)
         _push_off_guards(x, u, p, ffx, ffy, tx, ty, g)
     else:
-        guards(system, x, u, p, g)
-        rhs(system, x, u, p, dx)
+        guards_in(system, x, u, p, g, mat, vec)
+        rhs_in(system, x, u, p, dx, mat, vec)
 
 
 @njit(cache=True, inline='always')
-def guard_value(system, index, x, u, p, g):
+def guard_value(system, index, x, u, p, g, mat, vec):
     """Guard ``index`` of ``system`` at ``x`` (``g``: scratch for all of them): the geometric guards of single
     support without the dynamics the contact guards need."""
     if system == SINGLE_SUPPORT and index < LIFT_OFF:
@@ -147,7 +148,7 @@ def guard_value(system, index, x, u, p, g):
         if index == BACK_LANDING:
             return th1 + th2
         return math.cos(th1)
-    guards(system, x, u, p, g)
+    guards_in(system, x, u, p, g, mat, vec)
     return g[index]
 
 
@@ -170,9 +171,15 @@ def _contact_guards(fx, fy, ankle_torque, p, g, offset):
     g[offset + 3] = p[FOOT_HEEL] * fy - ankle_torque
 
 
-@njit(cache=True, inline='always')
+@njit(cache=True)
 def guards(system, x, u, p, g):
     """Fill ``g`` with the guard values of ``system`` at state ``x`` under inputs ``u``."""
+    guards_in(system, x, u, p, g, np.empty((5, 5)), np.empty(5))
+
+
+@njit(cache=True, inline='always')
+def guards_in(system, x, u, p, g, mat, vec):
+    """``guards`` with the four-bar's KKT solve in the scratch ``mat`` (5 × 5) and ``vec`` (5)."""
     th1, th2 = x[TH_ST], x[TH_SW]
     if system == SINGLE_SUPPORT:
         g[HEEL_STRIKE] = -(th1 + th2)
@@ -181,7 +188,8 @@ def guards(system, x, u, p, g):
         fx, fy = single_support_reaction(x, u, p)
         _contact_guards(fx, fy, u[U_STANCE_ANKLE], p, g, LIFT_OFF)
     elif system == PUSH_OFF:
-        ffx, ffy, tx, ty = push_off_reactions(x, u, p)
+        dd1, dd2, _, toe_x, toe_y = push_off_solve_in(x, u, p, mat, vec)
+        ffx, ffy, tx, ty = push_off_reactions_from(x, u, p, dd1, dd2, toe_x, toe_y)
         _push_off_guards(x, u, p, ffx, ffy, tx, ty, g)
     elif system == SIMPLEST_WALKER:
         g[0] = -(th1 + th2)
@@ -195,6 +203,12 @@ def guards(system, x, u, p, g):
 @njit(cache=True)
 def guard_active(system, index, x, u, p):
     """Whether a crossing of guard ``index`` at state ``x`` is an event (rather than, say, foot scuffing)."""
+    return guard_active_in(system, index, x, u, p, np.empty((5, 5)), np.empty(5))
+
+
+@njit(cache=True, inline='always')
+def guard_active_in(system, index, x, u, p, mat, vec):
+    """``guard_active`` with the scratch of ``guards_in``."""
     if system == SINGLE_SUPPORT or system == SIMPLEST_WALKER:
         if index == HEEL_STRIKE:
             # Past mid-stance the swing foot is ahead; earlier crossings are the scuffing the thesis ignores.
@@ -203,6 +217,7 @@ def guard_active(system, index, x, u, p):
             return x[TH_ST] < 0.0 and x[DTH_ST] < 0.0
         return True
     if system == PUSH_OFF and index == TOE_SLIP:
-        _, _, _, ty = push_off_reactions(x, u, p)
+        dd1, dd2, _, toe_x, toe_y = push_off_solve_in(x, u, p, mat, vec)
+        _, _, _, ty = push_off_reactions_from(x, u, p, dd1, dd2, toe_x, toe_y)
         return ty > TOE_SLIP_MIN_LOAD * (p[HIP_MASS] + 2.0 * p[LEG_MASS]) * p[GRAVITY]
     return True

@@ -48,6 +48,7 @@ from biped_envs.models.compass_gait import (
 from biped_envs.models.integrator import (
     DIVERGED,
     NO_EVENT,
+    WS_G0,
     WS_MAT,
     WS_VEC,
     integrate_prepared,
@@ -146,7 +147,7 @@ def _rear_ankle_x(s, p):
     return L * (math.sin(s[TH_ST]) - math.sin(s[TH_SW]))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _leave_rest(s, u, p, ws):
     """Apply the statics of standing on two flat feet; returns True if the walker stays at rest."""
     ffx, ffy, rfx, rfy = rest_reactions_in(s, u, p, ws[WS_MAT:WS_MAT + 4, :4], ws[WS_VEC, :4])
@@ -177,15 +178,15 @@ def _leave_rest(s, u, p, ws):
     return True
 
 
-@njit(cache=True)
-def _violated_at_start(system, x, u, p, g):
+@njit(cache=True, _nrt=False)
+def _violated_at_start(system, x, u, p, g, mat, vec):
     """A contact guard already negative under the new inputs (``g``: the guards at ``x``) fires at the start of
     the step."""
     first = sy.LIFT_OFF if system == sy.SINGLE_SUPPORT else sy.TOE_OFF
     for j in range(first, sy.n_guards(system)):
         if system == sy.PUSH_OFF and j == sy.HEEL_DOWN:
             continue
-        if g[j] < 0.0 and sy.guard_active(system, j, x, u, p):
+        if g[j] < 0.0 and sy.guard_active_in(system, j, x, u, p, mat, vec):
             return j
     return NO_EVENT
 
@@ -228,7 +229,7 @@ def walker_step(s, u, p, dt, max_substep):
     walker_step_ws(s, u, p, dt, max_substep, new_workspace())
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def walker_step_ws(s, u, p, dt, max_substep, ws):
     """``walker_step`` with the scratch ``ws`` (``integrator.new_workspace``), which a batch makes once."""
     s[HEEL_STRUCK] = 0.0
@@ -244,8 +245,8 @@ def walker_step_ws(s, u, p, dt, max_substep, ws):
                 return
             continue
         system = sy.SINGLE_SUPPORT if mode == SINGLE else sy.PUSH_OFF
-        g = prepare(system, x, u, p, ws)
-        event = _violated_at_start(system, x, u, p, g)
+        prepare(system, x, u, p, ws)
+        event = _violated_at_start(system, x, u, p, ws[WS_G0], ws[WS_MAT:WS_MAT + 5, :5], ws[WS_VEC, :5])
         elapsed = 0.0
         if event == NO_EVENT:
             elapsed, event = integrate_prepared(system, x, u, p, t_left, max_substep, x, ws)
@@ -266,7 +267,7 @@ def contact_summary(s, u, p):
     return contact_summary_ws(s, u, p, new_workspace())
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def contact_summary_ws(s, u, p, ws):
     """``contact_summary`` with the scratch ``ws`` (``integrator.new_workspace``)."""
     mode = int(s[MODE])
