@@ -18,7 +18,7 @@ from gymnasium.vector.utils import batch_space
 
 from biped_envs.envs.compass_gait import MAX_SUBSTEP, CompassGaitEnv, initial_walker_state, walker_info
 from biped_envs.models import walker as wk
-from biped_envs.models.batch import HIP_X, N_OBS, N_READOUT, read_walkers, step_walkers
+from biped_envs.models.batch import HIP_X, N_OBS, N_READOUT, read_walkers, step_walkers, walker_readout
 from biped_envs.models.compass_gait import N_INPUT, U_HIP, U_PUSH_X, U_TRAILING_ANKLE, WORK
 from biped_envs.tasks import Start, StepOutcome, validated_gait_state
 
@@ -142,14 +142,16 @@ class CompassGaitVectorEnv(VectorEnv):
         inputs[:, U_HIP:U_TRAILING_ANKLE + 1] = actions * self._torque_scale
         inputs[:, U_PUSH_X] = task.push_force(self._time, self._rngs)
         x_before, work_before = self._readouts[:, HIP_X].copy(), states[:, WORK].copy()
-        step_walkers(states, inputs, self._p, self.dt, MAX_SUBSTEP)
+        # Step and readout in one pass over the rows; a walker the task stops at its heel strike is read again.
+        step_walkers(states, inputs, self._p, self.dt, MAX_SUBSTEP, self._readouts)
         struck = np.flatnonzero((states[:, wk.HEEL_STRUCK] != 0.0) & (states[:, wk.MODE] == wk.SINGLE))
         if struck.size:
-            for i in struck[task.stop_at_heel_strike([self._rngs[i] for i in struck])]:
+            stopped = struck[task.stop_at_heel_strike([self._rngs[i] for i in struck])]
+            for i in stopped:
                 wk.come_to_rest(states[i])
+                walker_readout(states[i], inputs[i], self._p, self._readouts[i])
         self._time += self.dt
         self._elapsed_steps += 1
-        read_walkers(states, inputs, self._p, self._readouts)
         fallen = states[:, wk.MODE] == wk.FALLEN
         outcome = StepOutcome(dx=self._readouts[:, HIP_X] - x_before, dt=self.dt,
                               positive_work=states[:, WORK] - work_before, action=actions, fallen=fallen)

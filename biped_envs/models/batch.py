@@ -6,8 +6,8 @@ its own hybrid events exactly as ``walker_step`` alone would: a batch of one and
 which is how the single env and the batched env share one implementation of the physics.
 
 Parallelism: the rows are cut into a few chunks per thread and each chunk runs the serial numba loop with the GIL
-released, on a pool of ``NUMBA_NUM_THREADS`` Python threads (numba's setting: the CPU count unless the environment
-variable says otherwise). Not numba's ``prange``: its threading layers give each thread an equal share up front, so
+released, on the calling thread and a pool of ``NUMBA_NUM_THREADS`` − 1 Python threads (numba's setting: the CPU
+count unless the environment variable says otherwise). Not numba's ``prange``: its threading layers give each thread an equal share up front, so
 one thread that has to wait for a core holds up the whole step, and the OpenMP layer spins meanwhile; on this
 project's shared 2-core machine a ``prange`` step ran 4x slower than the serial loop whenever another job held a
 core. Chunks taken from a queue go to whichever thread is free.
@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from itertools import pairwise
 
@@ -98,19 +99,32 @@ def read_walkers(S, U, p, R):
 
 
 def _in_chunks(kernel, rows: tuple[np.ndarray, ...], shared: tuple) -> None:
-    """``kernel(*rows, *shared)`` over chunks of the rows, on the pool's threads when the batch is large."""
+    """``kernel(*rows, *shared)`` over chunks of the rows, on the pool's threads and the calling thread when the
+    batch is large: each takes the next chunk when it is free, so the caller works instead of waiting."""
     global _pool
     n, threads = rows[0].shape[0], config.NUMBA_NUM_THREADS
     if n < PARALLEL_MIN_ROWS or threads == 1:
         kernel(*rows, *shared)
         return
     if _pool is None:
-        _pool = ThreadPoolExecutor(threads, thread_name_prefix="biped_envs-batch")
-    bounds = np.linspace(0, n, threads * CHUNKS_PER_THREAD + 1).astype(np.intp)
-    chunks = [_pool.submit(kernel, *(array[lo:hi] for array in rows), *shared)
-              for lo, hi in pairwise(bounds)]
-    for chunk in chunks:
-        chunk.result()
+        _pool = ThreadPoolExecutor(threads - 1, thread_name_prefix="biped_envs-batch")
+    bounds = np.linspace(0, n, threads * CHUNKS_PER_THREAD + 1).astype(np.intp).tolist()
+    chunks = iter(list(pairwise(bounds)))
+    lock = threading.Lock()
+
+    def work() -> None:
+        while True:
+            with lock:
+                chunk = next(chunks, None)
+            if chunk is None:
+                return
+            lo, hi = chunk
+            kernel(*(array[lo:hi] for array in rows), *shared)
+
+    helpers = [_pool.submit(work) for _ in range(threads - 1)]
+    work()
+    for helper in helpers:
+        helper.result()
 
 
 @njit(nogil=True, cache=True)
