@@ -6,8 +6,8 @@ its own hybrid events exactly as ``walker_step`` alone would: a batch of one and
 which is how the single env and the batched env share one implementation of the physics.
 
 Parallelism: the rows are cut into a few chunks per thread and each chunk runs the serial numba loop with the GIL
-released, on a pool of ``NUMBA_NUM_THREADS`` Python threads (numba's setting: the CPU count unless the environment
-variable says otherwise). Not numba's ``prange``: its threading layers give each thread an equal share up front, so
+released, on the calling thread and a pool of ``NUMBA_NUM_THREADS`` − 1 Python threads (numba's setting: the CPU
+count unless the environment variable says otherwise). Not numba's ``prange``: its threading layers give each thread an equal share up front, so
 one thread that has to wait for a core holds up the whole step, and the OpenMP layer spins meanwhile; on this
 project's shared 2-core machine a ``prange`` step ran 4x slower than the serial loop whenever another job held a
 core. Chunks taken from a queue go to whichever thread is free.
@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from itertools import pairwise
 
@@ -28,6 +29,7 @@ import numpy as np
 from numba import config, njit
 
 from biped_envs.models import walker as wk
+from biped_envs.models.integrator import new_workspace
 from biped_envs.models.compass_gait import BETA, DBETA, DTH_ST, DTH_SW, TH_ST, TH_SW
 from biped_envs.models.params import LEG_LENGTH
 
@@ -43,6 +45,12 @@ N_READOUT = 12
 @njit(cache=True)
 def walker_readout(s, u, p, out):
     """Fill ``out`` (``N_READOUT``) with the readout of the walker array ``s`` under the last inputs ``u``."""
+    walker_readout_ws(s, u, p, out, new_workspace())
+
+
+@njit(cache=True, _nrt=False)
+def walker_readout_ws(s, u, p, out, ws):
+    """``walker_readout`` with the scratch ``ws`` (``integrator.new_workspace``)."""
     mode = s[wk.MODE]
     out[0] = s[TH_ST]
     out[1] = s[TH_SW]
@@ -55,7 +63,7 @@ def walker_readout(s, u, p, out):
     L = p[LEG_LENGTH]
     out[HIP_X] = s[wk.STANCE_X] + L * math.sin(s[TH_ST])
     out[HIP_VX] = L * math.cos(s[TH_ST]) * s[DTH_ST]
-    zmp, inside = wk.contact_summary(s, u, p)
+    zmp, inside = wk.contact_summary_ws(s, u, p, ws)
     out[ZMP] = zmp
     out[ZMP_IN_SUPPORT] = 1.0 if inside else 0.0
 
@@ -76,9 +84,13 @@ def _forget_pool() -> None:
 os.register_at_fork(after_in_child=_forget_pool)
 
 
-def step_walkers(S, U, p, dt, max_substep):
-    """``walker_step`` on every row of ``S`` (in place) under the inputs of the same row of ``U``."""
-    _in_chunks(_step_rows, (S, U), (p, dt, max_substep))
+def step_walkers(S, U, p, dt, max_substep, R=None):
+    """``walker_step`` on every row of ``S`` (in place) under the inputs of the same row of ``U``; with ``R``
+    (``n × N_READOUT``) also the readout of each row after its step, in the same pass."""
+    if R is None:
+        _in_chunks(_step_rows, (S, U), (p, dt, max_substep))
+    else:
+        _in_chunks(_step_read_rows, (S, U, R), (p, dt, max_substep))
 
 
 def read_walkers(S, U, p, R):
@@ -87,28 +99,63 @@ def read_walkers(S, U, p, R):
 
 
 def _in_chunks(kernel, rows: tuple[np.ndarray, ...], shared: tuple) -> None:
-    """``kernel(*rows, *shared)`` over chunks of the rows, on the pool's threads when the batch is large."""
+    """``kernel(*rows, *shared)`` over chunks of the rows, on the pool's threads and the calling thread when the
+    batch is large: each takes the next chunk when it is free, so the caller works instead of waiting."""
     global _pool
     n, threads = rows[0].shape[0], config.NUMBA_NUM_THREADS
     if n < PARALLEL_MIN_ROWS or threads == 1:
         kernel(*rows, *shared)
         return
     if _pool is None:
-        _pool = ThreadPoolExecutor(threads, thread_name_prefix="biped_envs-batch")
-    bounds = np.linspace(0, n, threads * CHUNKS_PER_THREAD + 1).astype(np.intp)
-    chunks = [_pool.submit(kernel, *(array[lo:hi] for array in rows), *shared)
-              for lo, hi in pairwise(bounds)]
-    for chunk in chunks:
-        chunk.result()
+        _pool = ThreadPoolExecutor(threads - 1, thread_name_prefix="biped_envs-batch")
+    bounds = np.linspace(0, n, threads * CHUNKS_PER_THREAD + 1).astype(np.intp).tolist()
+    chunks = iter(list(pairwise(bounds)))
+    lock = threading.Lock()
+
+    def work() -> None:
+        while True:
+            with lock:
+                chunk = next(chunks, None)
+            if chunk is None:
+                return
+            lo, hi = chunk
+            kernel(*(array[lo:hi] for array in rows), *shared)
+
+    helpers = [_pool.submit(work) for _ in range(threads - 1)]
+    work()
+    for helper in helpers:
+        helper.result()
 
 
 @njit(nogil=True, cache=True)
 def _step_rows(S, U, p, dt, max_substep):
+    _step_rows_ws(S, U, p, dt, max_substep, new_workspace())
+
+
+@njit(nogil=True, cache=True, _nrt=False)
+def _step_rows_ws(S, U, p, dt, max_substep, ws):
     for i in range(S.shape[0]):
-        wk.walker_step(S[i], U[i], p, dt, max_substep)
+        wk.walker_step_ws(S[i], U[i], p, dt, max_substep, ws)
+
+
+@njit(nogil=True, cache=True)
+def _step_read_rows(S, U, R, p, dt, max_substep):
+    _step_read_rows_ws(S, U, R, p, dt, max_substep, new_workspace())
+
+
+@njit(nogil=True, cache=True, _nrt=False)
+def _step_read_rows_ws(S, U, R, p, dt, max_substep, ws):
+    for i in range(S.shape[0]):
+        wk.walker_step_ws(S[i], U[i], p, dt, max_substep, ws)
+        walker_readout_ws(S[i], U[i], p, R[i], ws)
 
 
 @njit(nogil=True, cache=True)
 def _read_rows(S, U, R, p):
+    _read_rows_ws(S, U, R, p, new_workspace())
+
+
+@njit(nogil=True, cache=True, _nrt=False)
+def _read_rows_ws(S, U, R, p, ws):
     for i in range(S.shape[0]):
-        walker_readout(S[i], U[i], p, R[i])
+        walker_readout_ws(S[i], U[i], p, R[i], ws)
