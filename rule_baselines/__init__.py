@@ -1,9 +1,15 @@
 """The thesis' walking rules as scripted policies with stable-baselines3's ``predict`` interface.
 
-    import gymnasium as gym, biped_envs, rule_baselines
-    env = gym.make("biped_envs/CompassGaitStart-v0")
+    import gymnasium as gym, numpy as np, biped_envs, rule_baselines
+    env = gym.make("biped_envs/FootedWalkerStart-v0")
     policy = rule_baselines.make("thesis", env)
-    action, _ = policy.predict(obs, deterministic=True)
+    obs, _ = env.reset(seed=0)
+    state, start = None, np.array([True])
+    action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
+
+A rule may remember what it saw (``thesis`` on the MuJoCo walkers counts the control steps since the last heel
+strike): like a recurrent SB3 policy it returns its memory as ``state``, to be passed back with the next
+observation, and forgets it where ``episode_start`` is True (``rule_baselines.base``).
 
 | name | rule | meant for |
 | --- | --- | --- |
