@@ -168,3 +168,19 @@ def test_every_rule_drives_the_knees_and_torso_of_the_mujoco_walkers(env_id, n_a
     if n_actions == 6:
         tilted[12] = 0.2  # torso pitched forward
         assert rule_baselines.make("passive", env).predict(tilted)[0][5] < 0.0
+
+
+def test_thesis_memory_works_through_sb3_evaluate_policy():
+    """SB3's evaluate_policy passes state and episode_start back as for a recurrent policy: with it the thesis
+    rule walks the MuJoCo footed walker's Walk episodes to their time limit (without the memory it needs,
+    ``impact_settle_time=0``, it walks none of 20 Walk episodes to the end)."""
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.monitor import Monitor
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    venv = DummyVecEnv([lambda: Monitor(gym.make("biped_envs/FootedWalkerWalk-v0"))
+                        for _ in range(2)])
+    venv.seed(0)
+    policy = rule_baselines.make("thesis", venv.envs[0])
+    _, lengths = evaluate_policy(policy, venv, n_eval_episodes=2, return_episode_rewards=True)
+    assert lengths == [1000, 1000]
