@@ -127,32 +127,38 @@ def _swap_legs(s, p):
 
 
 @njit(cache=True)
-def _heel_strike(s, p):
-    w1, w2 = heel_strike_rates(s[TH_ST], s[TH_SW], s[DTH_ST], s[DTH_SW], p)
+def _impact(s, p, direction):
+    """The plastic impact of the swing foot landing ahead (``direction`` 1) or behind (−1, the walker rolling back:
+    the heel strike seen in a mirror, every angle and rate negated; the impact law holds whatever the direction of
+    travel). The landing foot becomes the stance foot. Returns whether the other foot leaves the ground: its normal
+    velocity just after the impact is L sin α (w1 + w2) in the landing direction (α the half inter-leg angle)."""
+    w1, w2 = heel_strike_rates(direction * s[TH_ST], direction * s[TH_SW], direction * s[DTH_ST],
+                               direction * s[DTH_SW], p)
     _swap_legs(s, p)
-    s[DTH_ST] = w1
-    s[DTH_SW] = w2
+    s[DTH_ST] = direction * w1
+    s[DTH_SW] = direction * w2
+    return w1 + w2 > 0.0
+
+
+@njit(cache=True)
+def _heel_strike(s, p):
+    lifts = _impact(s, p, 1.0)
     s[STEPS] += 1.0
     s[HEEL_STRUCK] = 1.0
     s[POST_IMPACT] = s[TH_ST]
     s[POST_IMPACT + 1] = s[TH_SW]
-    s[POST_IMPACT + 2] = w1
-    s[POST_IMPACT + 3] = w2
-    # The trailing foot's normal velocity just after the impact is L sin α (w1 + w2) (α the half inter-leg angle):
-    # if it is not upward the trailing foot stays on the ground and the double-support impact stops the walker.
-    if w1 + w2 <= 0.0:
+    s[POST_IMPACT + 2] = s[DTH_ST]
+    s[POST_IMPACT + 3] = s[DTH_SW]
+    # If the trailing foot's normal velocity is not upward it stays on the ground and the double-support impact
+    # stops the walker.
+    if not lifts:
         come_to_rest(s)
 
 
 @njit(cache=True)
 def _back_landing(s, p):
-    """The heel strike of the walker mirrored front to back: the impact law is the same (it holds whatever the
-    direction of travel), applied with every angle and rate negated; the landing foot becomes the stance foot."""
-    w1, w2 = heel_strike_rates(-s[TH_ST], -s[TH_SW], -s[DTH_ST], -s[DTH_SW], p)
-    _swap_legs(s, p)
-    s[DTH_ST] = -w1
-    s[DTH_SW] = -w2
-    if w1 + w2 <= 0.0:  # the front foot would be driven into the ground: both feet stay down
+    """A swing foot landing behind the rolling-back walker: the mirrored heel strike. Not a step."""
+    if not _impact(s, p, -1.0):  # the front foot would be driven into the ground: both feet stay down
         come_to_rest(s)
 
 
