@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from biped_envs.evaluation import episode_actor
 from biped_envs.models import walker as wk
 from biped_envs.models.compass_gait import (
     DTH_ST,
@@ -136,14 +137,10 @@ def env_stepper(env, policy=None, max_steps: int = 2000) -> Stepper:
     """
     def step(z: np.ndarray) -> np.ndarray:
         obs, _ = env.reset(options={"init_state": section_to_state(z)})
-        state, episode_start = None, np.ones(1, dtype=bool)
+        zero = np.zeros(env.action_space.shape, dtype=env.action_space.dtype)
+        act = episode_actor(policy) if policy is not None else lambda _: zero
         for _ in range(max_steps):
-            if policy is None:
-                action = np.zeros(env.action_space.shape, dtype=env.action_space.dtype)
-            else:
-                action, state = policy.predict(obs, state=state, episode_start=episode_start, deterministic=True)
-                episode_start = np.zeros(1, dtype=bool)
-            obs, _, terminated, truncated, info = env.step(action)
+            obs, _, terminated, truncated, info = env.step(act(obs))
             if info["heel_strike"] and info["phase"] == "single":
                 return state_to_section(np.asarray(info["post_impact_state"]))
             if terminated or truncated:

@@ -44,6 +44,21 @@ class EpisodeRecord:
         return row
 
 
+def episode_actor(policy):
+    """``obs -> action`` for one episode of ``policy`` (SB3 ``predict``, deterministic), following SB3's protocol
+    for policies with memory (recurrent ones, rules that remember): the returned state goes back in, and
+    ``episode_start`` is True on the first call only. Make one per episode."""
+    state, episode_start = None, np.ones(1, dtype=bool)
+
+    def act(obs):
+        nonlocal state, episode_start
+        action, state = policy.predict(obs, state=state, episode_start=episode_start, deterministic=True)
+        episode_start = np.zeros(1, dtype=bool)
+        return action
+
+    return act
+
+
 def run_episode(env: gym.Env, policy, seed: int, record_trace: bool = False) -> EpisodeRecord:
     """Run one episode of ``policy`` (SB3 ``predict``) from ``env.reset(seed=seed)``."""
     obs, info = env.reset(seed=seed)
@@ -53,12 +68,9 @@ def run_episode(env: gym.Env, policy, seed: int, record_trace: bool = False) -> 
     zmp_low, zmp_high = math.inf, -math.inf
     trace: dict[str, list] = {"time": [], "theta_st": [], "theta_sw": [], "dtheta_st": [], "dtheta_sw": [],
                               "zmp": [], "phase": []}
-    # SB3's protocol for policies with memory (recurrent ones, rules that remember): the state goes back in.
-    state, episode_start = None, np.ones(1, dtype=bool)
+    act = episode_actor(policy)
     while True:
-        action, state = policy.predict(obs, state=state, episode_start=episode_start, deterministic=True)
-        episode_start = np.zeros(1, dtype=bool)
-        obs, _, terminated, truncated, info = env.step(action)
+        obs, _, terminated, truncated, info = env.step(act(obs))
         steps += 1
         if not info["fallen"]:
             zmp_low, zmp_high = min(zmp_low, info["zmp"]), max(zmp_high, info["zmp"])

@@ -5,10 +5,10 @@ A rule is built from the environment it will run in (it reads the walker's param
 it saw (``memory_size`` numbers per env, e.g. the control steps since the last heel strike); it keeps them in
 SB3's ``state``, as a recurrent policy does: pass the returned ``state`` back with the next observation and
 ``episode_start`` at resets (``stable_baselines3.common.evaluation.evaluate_policy`` and
-``biped_envs.evaluation`` do). Called without ``state`` such a rule starts from empty memory at every call. Subclasses implement
-``torques(obs)``: the physical torques (N·m) ``[hip, stance_ankle, trailing_ankle]`` in the convention of
-docs/conventions.md for one observation; ``predict`` normalises them by the env's torque limits (saturating at ±1,
-as the actuators would).
+``biped_envs.evaluation.episode_actor`` do). Called without ``state`` such a rule starts from empty memory at every
+call. Subclasses implement ``torques(obs)`` (``torques_with_memory(obs, memory)`` when they remember): the
+physical torques (N·m) ``[hip, stance_ankle, trailing_ankle]`` in the convention of docs/conventions.md for one
+observation; ``predict`` normalises them by the env's torque limits (saturating at ±1, as the actuators would).
 
 Knees and torso. The thesis' rules are written for straight legs. On the MuJoCo knee and torso walkers (action
 entries 3–5: stance knee, swing knee, torso; observations 8–13) every rule gets the same :class:`LimbServos`,

@@ -20,6 +20,7 @@ import numpy as np
 
 import biped_envs  # noqa: F401  (registers the envs)
 import rule_baselines
+from biped_envs.evaluation import episode_actor
 
 HEEL_STRIKE_WINDOW_STEPS = 5
 
@@ -31,13 +32,11 @@ def fall_contexts(env_id: str, rule: str, episodes: int, push_window: float, sto
     outcomes: Counter = Counter()
     for seed in range(episodes):
         obs, info = env.reset(seed=seed)
-        state, start = None, np.ones(1, dtype=bool)
+        act = episode_actor(policy)
         last_push = last_stop = last_heel_strike = -np.inf
         step = 0
         while True:
-            action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
-            start = np.zeros(1, dtype=bool)
-            obs, _, terminated, truncated, info = env.step(action)
+            obs, _, terminated, truncated, info = env.step(act(obs))
             walker = env.unwrapped.walker
             if walker.data.xfrc_applied[walker._hip_body, 0] != 0.0:
                 last_push = step
@@ -67,6 +66,8 @@ def main() -> None:
     parser.add_argument("--push-window", type=float, default=1.0, help="s after a push")
     parser.add_argument("--stop-window", type=float, default=2.0, help="s after a full stop")
     args = parser.parse_args()
+    if args.episodes < 1:
+        parser.error(f"--episodes must be at least 1, got {args.episodes}")
     outcomes = fall_contexts(args.env, args.rule, args.episodes, args.push_window, args.stop_window)
     print(f"{args.rule} on {args.env}, seeds 0…{args.episodes - 1}:")
     for outcome, count in outcomes.most_common():

@@ -9,17 +9,16 @@ import pytest
 import biped_envs  # noqa: F401
 import rule_baselines
 from biped_envs import analysis
+from biped_envs.evaluation import episode_actor
 from biped_envs.models.params import CompassGaitParams
 from biped_envs.tasks import THESIS_VIRTUAL_SLOPE_STATE
 
 
 def run_episode(env, policy, seed, max_steps=None, on_step=None):
     obs, info = env.reset(seed=seed)
-    state, start = None, np.ones(1, dtype=bool)
+    act = episode_actor(policy)
     for _ in range(max_steps or 10**9):
-        action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
-        start = np.zeros(1, dtype=bool)
-        obs, _, terminated, truncated, info = env.step(action)
+        obs, _, terminated, truncated, info = env.step(act(obs))
         if on_step is not None:
             on_step(obs, info)
         if terminated or truncated:

@@ -37,10 +37,10 @@ passive gait the analytic swing foot passes up to 3.6 mm below the ground for 0.
 foot. The swing foot's contact geoms are therefore switched off (``geom_contype = geom_conaffinity = 0``) from the
 first control step it is seen off the ground behind the stance foot, and on again at the first control step it
 is both ahead of the stance foot and wholly above the ground; the analytic passive swing foot then stays above
-the ground for 0.43 s until the heel strike, so checking once per control step suffices A walker rolling back (the hip behind
-the stance foot, moving backward) keeps them on, or has them switched on again while the foot is above the ground:
-it lands on that foot, as the analytic walker's back landing does. Knee walkers clear the
-ground by flexing the knee and always collide.
+the ground for 0.43 s until the heel strike, so checking once per control step suffices. A walker rolling back
+(the hip behind the stance foot, moving backward) keeps them on, or has them switched on again while the foot is
+above the ground: it lands on that foot, as the analytic walker's back landing does. Knee walkers clear the ground
+by flexing the knee and always collide.
 
 Heel strike: a swing foot that was off the ground at the previous control step touches it ahead of the stance
 foot; it becomes the stance foot (in double support the leading leg is the stance leg). The stance leg is also
