@@ -32,10 +32,10 @@ Our extensions, each for a walker the thesis' own model does not cover:
   restarts the walker.
 - **impact settling** (``impact_settle_time``, soft impacts only): for 40 ms after a heel strike the hip applies no
   torque. MuJoCo's impact leaves the new stance foot unloaded for 20–50 ms (the contact gives back the
-  penetration it took: 25–110 N of the footed walker's 197 N weight), and the swing servo's hip torque would
-  slide it. 40 ms was chosen over 20 and 30 ms on seeds 100–149 of the footed walker's tasks (success Walk /
-  Start / Recover 0.98 / 0.84 / 0.18 at 20 ms, 1.00 / 0.84 / 0.18 at 30 ms, 1.00 / 0.88 / 0.46 at 40 ms); the
-  report's seeds are 0–49. The rule counts the control steps since the legs last swapped: its memory, kept in SB3's
+  penetration it took; per-step traces of the footed walker's contact forces showed 25–110 N of its 197 N
+  weight), and the swing servo's hip torque would slide it. 40 ms was chosen over 20 and 30 ms on seeds 100–149
+  of the footed walker's tasks (``scripts/sweep_rule.py``: success Walk / Start / Recover 0.98 / 0.84 / 0.18 at
+  20 ms, 1.00 / 0.84 / 0.18 at 30 ms, 1.00 / 0.88 / 0.46 at 40 ms); the report's seeds are 0–49. The rule counts the control steps since the legs last swapped: its memory, kept in SB3's
   ``state`` (``rule_baselines.base``).
 - **swing-leg retraction** (``retract``, on for the MuJoCo walkers): once ahead of the stance foot the hip's
   damper acts on the swing foot's speed over the ground, so that it lands nearly at rest; a foot landing at the
