@@ -66,6 +66,23 @@ def test_saved_policy_predicts_valid_actions(tiny_run):
     assert env.action_space.contains(action)
 
 
+def test_saved_policy_acts_as_sb3_with_its_frozen_vecnormalize(tiny_run):
+    """PPOPolicy applies the statistics itself; SB3's own path (VecNormalize.load, training off) must agree."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    venv = VecNormalize.load(str(tiny_run / "vecnormalize.pkl"), DummyVecEnv([lambda: gym.make(ENV)]))
+    venv.training = False
+    model = PPO.load(tiny_run / "model.zip", device="cpu")
+    policy = load_ppo(tiny_run)
+    raw = venv.reset()
+    for _ in range(20):
+        ours, _ = policy.predict(venv.get_original_obs())
+        theirs, _ = model.predict(raw, deterministic=True)
+        np.testing.assert_array_equal(ours, theirs[0] if ours.ndim == 1 else theirs)
+        raw, _, _, _ = venv.step(theirs)
+
+
 def test_evaluation_runs_rules_and_ppo_and_writes_every_output(tiny_run, tmp_path):
     out = evaluate("biped_envs/CompassGaitRecover-v0", ["rule:thesis", f"ppo:{tiny_run}"], episodes=2,
                    out=tmp_path, push_forces=[0.0, 40.0], push_episodes=1)
