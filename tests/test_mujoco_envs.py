@@ -217,6 +217,41 @@ def test_recover_pushes_the_hip_with_the_tasks_force():
     assert pushes == {0.0, 60.0}
 
 
+def test_a_foot_sliding_on_its_friction_cone_is_a_slip():
+    """Low friction: the passive footed walker's stance foot slides, its friction force on the Coulomb limit."""
+    env = make("biped_envs/FootedWalkerWalk-v0", friction=0.2)
+    env.reset(seed=0)
+    for _ in range(300):
+        _, _, terminated, _, info = env.step(np.zeros(3))
+        if terminated:
+            break
+    assert info["fall_reason"] == "slip" and info["slip"]
+    slipping = [c for c in env.unwrapped._contacts if c.in_contact and c.slip_speed > 0.05]
+    assert slipping and all(abs(c.tangential_force) >= 0.95 * 0.2 * c.normal_force for c in slipping)
+
+
+def test_a_landing_foot_that_friction_holds_is_not_a_slip_while_mujoco_brings_it_to_rest():
+    """Through MuJoCo's soft impacts a landing foot the friction cone holds slides for a few milliseconds, from the
+    control step after it landed (where the feet are judged), far inside the cone: none of those steps is a slip.
+    (Seed 118 of the thesis rule on Recover has such a landing at step 331.)"""
+    env = make("biped_envs/FootedWalkerRecover-v0")
+    policy = rule_baselines.make("thesis", env)
+    obs, _ = env.reset(seed=118)
+    state, start, transients = None, True, 0
+    for _ in range(400):
+        action, state = policy.predict(obs, state, np.array([start]))
+        on_ground_before = env.unwrapped._on_ground
+        obs, _, terminated, _, info = env.step(action)
+        start = False
+        side, stance = env.unwrapped._stance, env.unwrapped._contacts[0]
+        judged = on_ground_before[side] and stance.normal_force > 0.05 * 20.0 * 9.81
+        if judged and stance.slip_speed > 0.05 and abs(stance.tangential_force) < 0.5 * 0.8 * stance.normal_force:
+            transients += 1
+        if terminated:
+            break
+    assert transients > 0 and info["fall_reason"] != "slip" and not info["slip"]
+
+
 def test_a_full_stop_puts_the_walker_at_rest_on_both_feet_where_it_struck():
     env = make("biped_envs/CompassWalkerRecover-v0", stop_probability=1.0, push_interval=1e3)
     env.reset(seed=0)

@@ -38,10 +38,17 @@ OBS_TORSO, OBS_DTORSO = 12, 13
 N_OBS = {"compass": 8, "footed": 8, "knee": 12, "torso": 14}
 N_ACTION = {"compass": 3, "footed": 3, "knee": 5, "torso": 6}
 
-#: A stance foot whose contact points move along the ground faster than this (m/s) is slipping (``info["slip"]``).
-#: A sticking MuJoCo foot creeps at well under 1 mm/s (soft friction); a foot is judged only from the control step
-#: after it landed, and only while it carries TOE_SLIP_MIN_LOAD of the weight, as the analytic toe.
+#: A stance foot whose contact points move along the ground faster than this (m/s) while its friction force is at
+#: the Coulomb limit is slipping (``info["slip"]``). A sticking MuJoCo foot creeps at well under 1 mm/s (soft
+#: friction); a foot is judged only from the control step after it landed, and only while it carries
+#: TOE_SLIP_MIN_LOAD of the weight, as the analytic toe.
 SLIP_SPEED = 0.05
+#: ... and "at the Coulomb limit" means |F_x| >= this fraction of μ F_y. MuJoCo's contacts are soft: a landing foot
+#: that the friction cone holds still comes to rest over a few milliseconds, sliding at 0.05–0.8 m/s meanwhile
+#: with |F_x| / μ F_y ≈ 0.2–0.3; a foot that really slides sits on its cone (the ratio is 1.000 to three digits;
+#: ``python scripts/slip_friction_ratio.py``). Only the latter is Coulomb slip (thesis eq. 7.1), and only it is
+#: a fall.
+SLIP_FRICTION_FRACTION = 0.95
 #: A stance foot pitched more than this (rad) off the ground has rotated about its toe or heel: the centre of
 #: pressure reached the foot's edge, which the analytic walker counts as a ``"zmp"`` fall at once.
 FOOT_ROTATION_LIMIT = 0.1
@@ -129,7 +136,9 @@ class MujocoWalkerEnv(MujocoEnv):
     Terminated when the walker falls (``info["fall_reason"]``):
     - ``"hip_ground"``: the hip (or the torso's mass) reaches the ground;
     - ``"slip"``: a loaded stance foot (judged from the control step after it landed, while it carries at least 5 %
-      of the weight) slides faster than ``SLIP_SPEED`` = 0.05 m/s; ``info["slip"]`` is then True. The trailing
+      of the weight) slides faster than ``SLIP_SPEED`` = 0.05 m/s with its friction force at the Coulomb limit
+      (``|F_x| >= 0.95 μ F_y``: a soft MuJoCo contact that holds a landing foot still takes a few milliseconds to
+      stop it); ``info["slip"]`` is then True. The trailing
       foot is not judged for ``IMPACT_GRACE_TIME`` = 0.02 s after a heel strike, while it unloads;
     - ``"zmp"``: a stance foot has rotated more than ``FOOT_ROTATION_LIMIT`` = 0.1 rad about its toe or heel (the
       rear foot of a double support may rise on its toe: that is the push-off), or the centre of pressure stays
@@ -267,6 +276,7 @@ class MujocoWalkerEnv(MujocoEnv):
         ground_geoms = ["hip"] + (["torso_mass"] if w.has_torso else [])
         self._hip_geoms = [(m.geom(name).id, float(m.geom_size[m.geom(name).id, 0])) for name in ground_geoms]
         self._slip_load = TOE_SLIP_MIN_LOAD * self.walker_params.total_mass * GRAVITY
+        self._slip_friction = SLIP_FRICTION_FRACTION * self.params.friction
         self._zmp_grace_steps = max(1, math.ceil(ZMP_GRACE_TIME / self._control_dt - 1e-9))
         self._impact_grace_steps = max(1, math.ceil(IMPACT_GRACE_TIME / self._control_dt - 1e-9))
         # Views into MjData, fetched once: each attribute access through the bindings costs about a microsecond.
@@ -441,7 +451,8 @@ class MujocoWalkerEnv(MujocoEnv):
         trailing_judged = self._steps_since_heel_strike >= self._impact_grace_steps
         for side, contact in zip((self._stance, 1 - self._stance), self._contacts):
             if (contact.in_contact and was_on_ground[side] and contact.normal_force > self._slip_load
-                    and contact.slip_speed > SLIP_SPEED and (side == self._stance or trailing_judged)):
+                    and contact.slip_speed > SLIP_SPEED and (side == self._stance or trailing_judged)
+                    and abs(contact.tangential_force) >= self._slip_friction * contact.normal_force):
                 self._slipped = True
                 return "slip"
         if w.has_feet and not self._heel_struck:
