@@ -3,11 +3,12 @@
     python -m rule_baselines.report                 # docs/rules_report.md and docs/rules_report.csv
     python -m rule_baselines.report --episodes 10   # a quicker look
 
-Four parts: the rules × envs table (success, distance, speed, cost of transport, falls by reason, ZMP
+Five parts: the rules × envs table (success, distance, speed, cost of transport, falls by reason, ZMP
 violations, slips); the push-off onset torque from rest against the ankle limit on each walker's feet (why rule
-1 cannot start most of the knee and torso walkers' Start stances); the virtual-slope walker's ZMP range against
-φ = 1°…5° (thesis Fig. 4.5); and the spring-damper walker's walking and ZMP range over a grid of ankle and hip
-stiffnesses (thesis Fig. 4.6).
+1 cannot start most of the knee and torso walkers' Start stances); the `thesis` rule started from rest at each
+stance width, beside the width its own gait strikes at (where a Recover task's full stop leaves it); the
+virtual-slope walker's ZMP range against φ = 1°…5° (thesis Fig. 4.5); and the spring-damper walker's walking and
+ZMP range over a grid of ankle and hip stiffnesses (thesis Fig. 4.6).
 Every number in the report comes from this script; the file is never edited by hand.
 """
 
@@ -26,7 +27,7 @@ import numpy as np
 import biped_envs  # noqa: F401
 import rule_baselines
 from biped_envs import analysis
-from biped_envs.evaluation import format_falls, run_episode, run_episodes, summarise
+from biped_envs.evaluation import episode_actor, format_falls, run_episode, run_episodes, summarise
 from biped_envs.models.params import CompassGaitParams
 from biped_envs.tasks import StartTask
 from rule_baselines.model_view import ModelView
@@ -77,6 +78,42 @@ def push_off_onsets(half_angles=(0.18, 0.20, 0.22, 0.24, 0.26, 0.28, 0.30, 0.32)
     return rows
 
 
+def strike_half_angles(env_id: str, episodes: int = 5) -> np.ndarray:
+    """|θ_st| just after each heel strike of the ``thesis`` rule's gait on ``env_id``: the stance half-angle a
+    full stop (Recover) leaves the walker in."""
+    env = gym.make(env_id)
+    policy = rule_baselines.make("thesis", env)
+    angles = []
+    for seed in range(episodes):
+        obs, _ = env.reset(seed=seed)
+        act = episode_actor(policy)
+        while True:
+            obs, _, terminated, truncated, info = env.step(act(obs))
+            if info["heel_strike"]:
+                angles.append(abs(float(info["post_impact_state"][0])))
+            if terminated or truncated:
+                break
+    env.close()
+    return np.array(angles)
+
+
+def restarts_from_rest(half_angles=tuple(round(0.10 + 0.01 * i, 2) for i in range(21))) -> list[dict]:
+    """Per MuJoCo Start env: the ``thesis`` rule started at rest on both feet at each stance half-angle (its
+    outcome: ``ok`` or the fall reason), beside the half-angles at which its Walk gait strikes the ground."""
+    rows = []
+    for env_id in [e for e in MUJOCO_ENVS if e.endswith("Start-v0") and e in gym.registry]:
+        outcomes = []
+        for alpha in half_angles:
+            env = gym.make(env_id, init_state=np.array([-alpha, alpha, 0.0, 0.0]))
+            record = run_episode(env, rule_baselines.make("thesis", env), seed=0)
+            env.close()
+            outcomes.append("ok" if record.success else (record.fall_reason or "stood"))
+        strikes = strike_half_angles(env_id.replace("Start", "Walk"))
+        rows.append({"env": env_id, "half_angles": half_angles, "outcomes": outcomes,
+                     "strikes": np.percentile(strikes, [10, 50, 90]) if strikes.size else None})
+    return rows
+
+
 def virtual_slope_zmp(slopes_deg=(1, 2, 3, 4, 5), steps: int = 20) -> list[dict]:
     """Each virtual slope started on its own limit cycle (the passive one of that slope), as the thesis does."""
     rows = []
@@ -124,6 +161,7 @@ def write_report(out: Path, episodes: int) -> None:
     started = time.time()
     table = rules_table(episodes)
     onsets = push_off_onsets()
+    restarts = restarts_from_rest()
     slopes = virtual_slope_zmp()
     grid = spring_damper_grid()
     elapsed = time.time() - started
@@ -181,6 +219,21 @@ def write_report(out: Path, episodes: int) -> None:
         cells = " | ".join(f"{alone:.1f} / {assisted:.1f}" for alone, assisted in row["onsets"])
         lines.append(f"| {row['env'].split('/')[1]} | {row['toe']:.2f} | {row['heel']:.2f} | {row['limit']:.0f} | "
                      f"{cells} | {row['startable']:.2f} |")
+    lines += [
+        "",
+        "### The `thesis` rule started from rest at each stance half-angle (MuJoCo walkers)",
+        "Standing still on both feet at half-angle α (`init_state` (−α, α, 0, 0), 10 s): `ok` (the Start task's",
+        "success) or the fall. Beside it the half-angle of the rule's own Walk gait just after its heel strikes",
+        "(10th / 50th / 90th percentile over 5 episodes): a Recover task's full stop leaves the walker standing",
+        "at that stance, so its restarts run at those widths.",
+        "",
+        "| env | gait strikes at α | " + " | ".join(f"{a:.2f}" for a in restarts[0]["half_angles"]) + " |"
+        if restarts else "",
+        "| --- | --- | " + " | ".join("---" for _ in restarts[0]["half_angles"]) + " |" if restarts else "",
+    ]
+    for row in restarts:
+        strikes = "–" if row["strikes"] is None else " / ".join(f"{q:.3f}" for q in row["strikes"])
+        lines.append(f"| {row['env'].split('/')[1]} | {strikes} | " + " | ".join(row["outcomes"]) + " |")
     lines += [
         "",
         "## Virtual slope: ZMP range against φ (thesis Fig. 4.5)",
