@@ -27,20 +27,29 @@ Our extensions, each for a walker the thesis' own model does not cover:
   faster than any push-off from rest makes it (``heel_strike_rate``), is a heel strike whose trailing foot has not
   left yet — MuJoCo's contacts take milliseconds where the analytic impact is instantaneous: the walker walks on.
   With soft impacts (``soft_impacts``) the hip and the trailing ankle then leave that foot alone: the impact lifts
-  it, a hip torque would drag it along the ground and a toe-lifting torque slaps its heel down. A landing too slow
-  for the stance leg to vault its foot (``stance_vault_margin`` < 0) is not walked on: it is a stop, and rule 1
-  restarts the walker.
+  it, a hip torque would drag it along the ground and a toe-lifting torque slaps its heel down. On the analytic
+  walker a landing too slow for the stance leg to vault its foot (``stance_vault_margin`` < 0) is not walked on:
+  it is a stop, and rule 1 restarts the walker (``stop_unvaultable``). Not on MuJoCo's: there the new stance leg
+  gains its rate over the impact's milliseconds, the test fires at ordinary landings, and the push-off it starts
+  on a moving walker lifts the front foot again and again until a foot tips over (per-step traces of the footed
+  Recover falls).
 - **impact settling** (``impact_settle_time``, soft impacts only): for 40 ms after a heel strike the hip applies no
   torque. MuJoCo's impact leaves the new stance foot unloaded for 20–50 ms (the contact gives back the
   penetration it took; per-step traces of the footed walker's contact forces showed 25–110 N of its 197 N
   weight), and the swing servo's hip torque would slide it. 40 ms was chosen over 20 and 30 ms on seeds 100–149
   of the footed walker's tasks (``scripts/sweep_rule.py``: success Walk / Start / Recover 0.98 / 0.84 / 0.18 at
-  20 ms, 1.00 / 0.84 / 0.18 at 30 ms, 1.00 / 0.88 / 0.46 at 40 ms); the report's seeds are 0–49. The rule counts the control steps since the legs last swapped: its memory, kept in SB3's
-  ``state`` (``rule_baselines.base``).
-- **swing-leg retraction** (``retract``, on for the MuJoCo walkers): once ahead of the stance foot the hip's
-  damper acts on the swing foot's speed over the ground, so that it lands nearly at rest; a foot landing at the
-  hip's speed slides through MuJoCo's finite impact (the analytic impact is plastic). Off for the analytic walker,
-  where it costs Recover episodes.
+  20 ms, 1.00 / 0.84 / 0.18 at 30 ms, 1.00 / 0.88 / 0.46 at 40 ms, before the changes below); the report's seeds
+  are 0–49. The rule remembers the leg angles of the last control step and counts the steps since the legs
+  last swapped (each angle then lies nearer the other leg's previous one; a swing leg passing the stance leg
+  keeps its own): its memory, kept in SB3's ``state`` (``rule_baselines.base``).
+- **longer steps on MuJoCo** (``step_angle`` 0.3 rather than 0.25): a Recover task's full stop leaves the walker
+  standing at the stance of its last heel strike, and the 0.25 gait struck at half-angle 0.14 — a half-width of
+  0.14 m, under the 0.15 m toe, where neither the push-off onset nor the weight shift onto the front foot has any
+  margin (the report's restart table). The 0.3 gait strikes at 0.235.
+- **swing-leg retraction** (``retract``, off by default): once ahead of the stance foot the hip's damper acts on
+  the swing foot's speed over the ground, so that it lands nearly at rest. It was on for the MuJoCo walkers while
+  their slip rule counted the few milliseconds a soft impact takes to stop a landing foot as a slip; it also
+  parks the swing foot early, which made the 0.25 gait's steps short (above).
 - **heel assist**: when the push-off's onset torque from rest exceeds the ankle's limit (a long toe on a narrow
   stance) the front ankle presses its heel, which moves load off the rear foot and lowers the onset.
 """
@@ -66,27 +75,30 @@ from rule_baselines.push_off import (
 class ThesisPolicy(RulePolicy):
     name = "thesis"
 
-    def __init__(self, env, step_angle: float = 0.25, hip_stiffness: float = 150.0, hip_damping: float = 15.0,
+    def __init__(self, env, step_angle: float | None = None, hip_stiffness: float = 150.0, hip_damping: float = 15.0,
                  energy_gain: float = 20.0, target_energy: float | None = None, ankle_rate: float = 1.0,
                  rate_gain: float = 40.0, friction_margin: float = 0.9, zmp_margin: float = 0.8,
                  vault_reserve: float = 2.0, rest_rate: float = 0.05,
-                 heel_strike_rate: float = 0.75, retract: bool | None = None, soft_impacts: bool | None = None,
-                 impact_settle_time: float | None = None) -> None:
+                 heel_strike_rate: float = 0.75, retract: bool = False, soft_impacts: bool | None = None,
+                 impact_settle_time: float | None = None, stop_unvaultable: bool | None = None) -> None:
         super().__init__(env)
         self.view = ModelView(self.params)
         self.push = PushOffLaw(self.view, ankle_rate, rate_gain, friction_margin)
         if soft_impacts is None:  # MuJoCo's impacts take milliseconds; the analytic ones are instantaneous
             soft_impacts = getattr(env.unwrapped, "walker", None) is not None
         self.soft_impacts = bool(soft_impacts)
-        if retract is None:  # a foot landing at the hip's speed slides through a soft impact
-            retract = self.soft_impacts
+        if step_angle is None:  # a longer step on MuJoCo: its full stops then leave a stance wider than the toe
+            step_angle = 0.3 if self.soft_impacts else 0.25
+        if stop_unvaultable is None:  # a soft impact gives the new stance leg its rate over milliseconds
+            stop_unvaultable = not self.soft_impacts
+        self.stop_unvaultable = bool(stop_unvaultable)
         self.swing = SwingLaw(step_angle, hip_stiffness, hip_damping, retract)
         if impact_settle_time is None:
             impact_settle_time = 0.04 if self.soft_impacts else 0.0
         settle = check_range("impact_settle_time", impact_settle_time, 0.0, 1.0)
         self.settle_steps = int(round(settle / env.unwrapped.dt))
         # Only a rule that settles needs to remember the last heel strike.
-        self.memory_size = 2 if self.settle_steps else 0
+        self.memory_size = 3 if self.settle_steps else 0
         self.energy_gain = check_range("energy_gain", energy_gain, 0.0, 1e4)
         self.zmp_margin = check_range("zmp_margin", zmp_margin, 0.0, 1.0, low_open=True)
         self.vault_reserve = check_range("vault_reserve", vault_reserve, -1e6, 1e6)
@@ -113,7 +125,7 @@ class ThesisPolicy(RulePolicy):
         (``rest_rate``), or the front leg turning faster than a push-off from rest makes it (``heel_strike_rate``;
         the analytic push-offs of the Start task reach 0.64 rad/s, its post-impact rates are 0.82 rad/s and more).
         A landing after which the stance leg cannot vault its foot is a stop, not a step."""
-        if self.view.stance_vault_margin() < 0.0:
+        if self.stop_unvaultable and self.view.stance_vault_margin() < 0.0:
             return False
         if phase == REST and abs(obs[OBS_DTH_ST]) + abs(obs[OBS_DTH_SW]) > self.rest_rate:
             return True
@@ -123,16 +135,19 @@ class ThesisPolicy(RulePolicy):
         return self.swing.torque(obs, self.swing_target(obs))
 
     def initial_memory(self) -> np.ndarray:
-        # (sign of θ_st − θ_sw at the last step, 0 before the first; control steps since the last heel strike)
-        return np.array([0.0, float(self.settle_steps)])
+        # (θ_st and θ_sw at the last control step, control steps since the last heel strike)
+        return np.array([0.0, 0.0, float(self.settle_steps)])
 
     def torques_with_memory(self, obs: np.ndarray, memory: np.ndarray) -> np.ndarray:
-        order = 1.0 if obs[OBS_TH_ST] > obs[OBS_TH_SW] else -1.0
-        # The stance leg was ahead of the swing leg and now is behind it: the legs swapped at a heel strike.
-        memory[1] = 0.0 if memory[0] > 0.0 > order else memory[1] + 1.0
-        memory[0] = order
+        theta_st, theta_sw = obs[OBS_TH_ST], obs[OBS_TH_SW]
+        # The legs swapped at a heel strike: each angle is now nearer to what the other leg's was. (Legs passing
+        # each other keep their own angles: a swing leg retreating past a walker that rolls back is no strike.)
+        swapped = abs(theta_st - memory[1]) + abs(theta_sw - memory[0])
+        kept = abs(theta_st - memory[0]) + abs(theta_sw - memory[1])
+        memory[2] = 0.0 if swapped < kept else memory[2] + 1.0
+        memory[0], memory[1] = theta_st, theta_sw
         torques = self.torques(obs)
-        if memory[1] < self.settle_steps:
+        if memory[2] < self.settle_steps:
             torques[0] = 0.0
         return torques
 

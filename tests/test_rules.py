@@ -120,14 +120,14 @@ def test_thesis_remembers_the_last_heel_strike_in_sb3_state_and_holds_the_hip_af
     the count lives in ``state``, reset by ``episode_start``; the analytic walker's rule is memoryless."""
     env = gym.make("biped_envs/FootedWalkerWalk-v0")
     policy = rule_baselines.make("thesis", env)
-    assert policy.memory_size == 2 and policy.settle_steps == 4
+    assert policy.memory_size == 3 and policy.settle_steps == 4
     before, after = np.zeros(8), np.zeros(8)
     before[:4] = (0.14, -0.14, 0.8, 0.6)   # stance leg ahead of the swing leg: just before a heel strike
     after[:4] = (-0.14, 0.15, 0.8, 0.7)    # legs swapped
     _, state = policy.predict(before, episode_start=np.array([True]))
-    assert state.shape == (2,) and state[0] == 1.0
+    assert state.shape == (3,) and tuple(state[:2]) == (0.14, -0.14)
     held, state = policy.predict(after, state=state, episode_start=np.array([False]))
-    assert held[0] == 0.0 and state[1] == 0.0
+    assert held[0] == 0.0 and state[2] == 0.0
     fresh, _ = policy.predict(after)  # no memory of the swap: the swing servo acts
     assert fresh[0] < 0.0
     for _ in range(policy.settle_steps - 1):
@@ -137,8 +137,21 @@ def test_thesis_remembers_the_last_heel_strike_in_sb3_state_and_holds_the_hip_af
     assert released[0] == fresh[0]
     batch, states = policy.predict(np.stack([before, after]), state=np.stack([state, state]),
                                    episode_start=np.array([True, False]))
-    assert states.shape == (2, 2) and states[0, 1] == policy.settle_steps + 1
+    assert states.shape == (2, 3) and states[0, 2] == policy.settle_steps + 1  # reset: counting from the start
+    assert states[1, 2] == policy.settle_steps  # three steps after the swap, one more now
     assert rule_baselines.make("thesis", gym.make("biped_envs/CompassGaitWalk-v0")).memory_size == 0
+
+
+def test_thesis_does_not_take_a_swing_leg_passing_the_stance_leg_for_a_heel_strike():
+    """A walker rolling back swings its leg behind: the legs pass each other, each keeping its angle, and the hip
+    goes on acting; only a swap of the angles is a heel strike."""
+    policy = rule_baselines.make("thesis", gym.make("biped_envs/FootedWalkerWalk-v0"))
+    ahead, behind = np.zeros(8), np.zeros(8)
+    ahead[:4] = (-0.10, -0.11, -0.3, 0.5)   # swing foot just ahead of the stance foot, leg moving back
+    behind[:4] = (-0.10, -0.09, -0.3, 0.5)  # ... and just behind it a moment later
+    _, state = policy.predict(ahead, episode_start=np.array([True]))
+    action, state = policy.predict(behind, state=state, episode_start=np.array([False]))
+    assert state[2] == policy.settle_steps + 2 and action[0] != 0.0
 
 
 def test_unknown_rule_and_bad_parameters_raise_value_error():
