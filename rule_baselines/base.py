@@ -11,61 +11,26 @@ physical torques (N·m) ``[hip, stance_ankle, trailing_ankle]`` in the conventio
 observation; ``predict`` normalises them by the env's torque limits (saturating at ±1, as the actuators would).
 
 Knees and torso. The thesis' rules are written for straight legs. On the MuJoCo knee and torso walkers (action
-entries 3–5: stance knee, swing knee, torso; observations 8–13) every rule gets the same :class:`LimbServos`,
-which make those walkers behave as the straight-legged walker the rule assumes: the stance knee is pressed
-against its straight stop, the swing knee flexes while its foot is behind the stance foot (ground clearance, the
-role of the compass gait's ignored scuffing, thesis §3.4.1) and is straightened once the foot passes it, before
-it lands; in double support both knees are straight; the torso is servoed upright. The hip, ankle and push-off
-laws of the rule are unchanged.
+entries 3–5: stance knee, swing knee, torso; observations 8–13) every rule gets the same knee gait
+(:class:`rule_baselines.limbs.KneeGait`), which makes those walkers behave as the straight-legged walker the rule
+assumes: the stance knee is locked on its straight stop, the swing knee flexes for ground clearance (the role of
+the compass gait's ignored scuffing, thesis §3.4.1) through a servo that accounts for the swing leg's dynamics
+under the rule's hip torque, and is straight before it lands; in double support both knees are straight; the
+torso is servoed upright. The hip, ankle and push-off laws of the rule are unchanged.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from biped_envs.models.params import CompassGaitParams
+from rule_baselines.limbs import KneeGait
 
 # Observation layout of the walker envs (CompassGaitEnv's docstring; the MuJoCo env's for entries 8–13).
 OBS_TH_ST, OBS_TH_SW, OBS_DTH_ST, OBS_DTH_SW, OBS_BETA, OBS_DBETA, OBS_DOUBLE, OBS_HEEL_RAISED = range(8)
 OBS_STANCE_KNEE, OBS_SWING_KNEE, OBS_DSTANCE_KNEE, OBS_DSWING_KNEE, OBS_TORSO, OBS_DTORSO = range(8, 14)
 #: Action entries of the leg torques every rule computes; knee and torso torques follow them.
 N_LEG_TORQUES = 3
-
-
-@dataclass(frozen=True)
-class LimbServos:
-    """Knee and torso torques (N·m) that keep a knee or torso walker close to the straight-legged walker.
-
-    Attributes:
-        knee_hold: torque pressing the stance knee against its straight stop (extending, so negative on the knee).
-        knee_stiffness, knee_damping: the knees' PD towards their target flexion (N·m/rad, N·m·s/rad); with the
-            2 kg foot at 0.5 m below the knee (0.5 kg·m²) a natural frequency of 17 rad/s, critically damped.
-        swing_flexion: the swing knee's target flexion (rad) while its foot is behind the stance foot.
-        torso_stiffness, torso_damping: the torso's PD towards upright; the stiffness exceeds the 5 kg torso's
-            gravity moment per radian (24.5 N·m/rad), so it stands.
-    """
-
-    knee_hold: float = 10.0
-    knee_stiffness: float = 150.0
-    knee_damping: float = 17.0
-    swing_flexion: float = 0.6
-    torso_stiffness: float = 100.0
-    torso_damping: float = 22.0
-
-    def torques(self, obs: np.ndarray, n: int) -> list[float]:
-        """The first ``n`` of (stance knee, swing knee, torso) for one observation."""
-        double = obs[OBS_DOUBLE] > 0.5
-        swing_foot_behind = obs[OBS_TH_SW] > obs[OBS_TH_ST]
-        swing_target = self.swing_flexion if swing_foot_behind and not double else 0.0
-        stance = (-self.knee_hold - self.knee_stiffness * obs[OBS_STANCE_KNEE]
-                  - self.knee_damping * obs[OBS_DSTANCE_KNEE])
-        swing = self.knee_stiffness * (swing_target - obs[OBS_SWING_KNEE]) - self.knee_damping * obs[OBS_DSWING_KNEE]
-        torques = [stance, swing]
-        if n > 2:
-            torques.append(-self.torso_stiffness * obs[OBS_TORSO] - self.torso_damping * obs[OBS_DTORSO])
-        return torques[:n]
 
 
 class RulePolicy:
@@ -82,7 +47,8 @@ class RulePolicy:
         # walkers add stance knee, swing knee (and torso), which the limb servos drive.
         self.torque_limits = np.asarray(base.torque_limits, dtype=np.float64)
         self.n_actions = len(self.torque_limits)
-        self.limbs = LimbServos()
+        walker = getattr(base, "walker", None)
+        self.limbs = KneeGait.for_walker(base.walker_params, self.torque_limits[3]) if walker is not None and walker.has_knees else None
         self.action_space = env.action_space
         self.observation_space = env.observation_space
 
@@ -93,6 +59,11 @@ class RulePolicy:
     def torques_with_memory(self, obs: np.ndarray, memory: np.ndarray) -> np.ndarray:
         """The leg torques for one observation of a rule with ``memory_size`` > 0; update ``memory`` in place."""
         raise NotImplementedError
+
+    def trailing_foot_leaves(self, obs: np.ndarray) -> bool:
+        """Both feet down: should the trailing foot leave the ground now? On a knee walker its knee then flexes (the
+        rule's toe lift alone would drag a straight leg's foot); by default it stays down until single support."""
+        return False
 
     def initial_memory(self) -> np.ndarray:
         """The memory of one env at the start of an episode."""
@@ -110,7 +81,9 @@ class RulePolicy:
         for i, row in enumerate(batch):
             torques = self.torques(row) if memory is None else self.torques_with_memory(row, memory[i])
             if extra:
-                torques = np.concatenate([torques, self.limbs.torques(row, extra)])
+                # The limb law reacts to the hip torque the actuator will apply: the rule's, saturated.
+                applied = np.clip(torques, -self.torque_limits[:N_LEG_TORQUES], self.torque_limits[:N_LEG_TORQUES])
+                torques = self.limbs.torques(row, applied, extra, lift_trailing=self.trailing_foot_leaves(row))
             actions[i] = self.normalise(torques)
         if memory is not None:
             state = memory if obs.ndim == 2 else memory[0]

@@ -52,6 +52,7 @@ import numpy as np
 from biped_envs.models.params import check_range
 from biped_envs.tasks import THESIS_VIRTUAL_SLOPE_STATE
 from rule_baselines.base import OBS_DTH_ST, OBS_DTH_SW, OBS_TH_ST, OBS_TH_SW, RulePolicy
+from rule_baselines.knee_thesis import KneeModelView, KneePushOffLaw
 from rule_baselines.model_view import PUSH_OFF, REST, SINGLE, ModelView
 from rule_baselines.push_off import (
     PushOffLaw,
@@ -73,8 +74,11 @@ class ThesisPolicy(RulePolicy):
                  heel_strike_rate: float = 0.75, retract: bool | None = None, soft_impacts: bool | None = None,
                  impact_settle_time: float | None = None) -> None:
         super().__init__(env)
-        self.view = ModelView(self.params)
-        self.push = PushOffLaw(self.view, ankle_rate, rate_gain, friction_margin)
+        self.view = (ModelView(self.params) if self.limbs is None
+                     else KneeModelView(self.params, env.unwrapped.walker_params, self.limbs))
+        # Knee walkers (self.limbs set) push off keeping the front foot loaded (rule_baselines.limbs).
+        push_law = KneePushOffLaw if self.limbs is not None else PushOffLaw
+        self.push = push_law(self.view, ankle_rate, rate_gain, friction_margin)
         if soft_impacts is None:  # MuJoCo's impacts take milliseconds; the analytic ones are instantaneous
             soft_impacts = getattr(env.unwrapped, "walker", None) is not None
         self.soft_impacts = bool(soft_impacts)
@@ -121,6 +125,11 @@ class ThesisPolicy(RulePolicy):
 
     def swing_hip_torque(self, obs: np.ndarray) -> float:
         return self.swing.torque(obs, self.swing_target(obs))
+
+    def trailing_foot_leaves(self, obs: np.ndarray) -> bool:
+        """Knee walkers: the trailing foot leaves where the straight-legged rule walks on or lifts its toe."""
+        phase = self.view.load(obs)
+        return phase != SINGLE and (self.heel_strike_in_progress(obs, phase) or self.push.finished(obs))
 
     def initial_memory(self) -> np.ndarray:
         # (sign of θ_st − θ_sw at the last step, 0 before the first; control steps since the last heel strike)

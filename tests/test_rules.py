@@ -154,19 +154,110 @@ def test_unknown_rule_and_bad_parameters_raise_value_error():
 @pytest.mark.parametrize("env_id, n_actions", [("biped_envs/KneeWalkerWalk-v0", 5),
                                                ("biped_envs/TorsoWalkerWalk-v0", 6)])
 def test_every_rule_drives_the_knees_and_torso_of_the_mujoco_walkers(env_id, n_actions):
-    """The limb servos of the rule base class: stance knee pressed straight, swing knee flexed while its foot is
-    behind, torso servoed upright (rule_baselines.base.LimbServos)."""
+    """The knee gait of the rule base class (rule_baselines.limbs.KneeGait): stance knee pressed straight, both
+    knees straight in double support, the swing knee flexing when no hip torque holds it, torso servoed upright."""
     env = gym.make(env_id)
     obs, _ = env.reset(seed=0)
     for name in rule_baselines.RULES:
         action, _ = rule_baselines.make(name, env).predict(obs)
         assert action.shape == (n_actions,) and env.action_space.contains(action)
         assert action[3] < 0.0  # the stance knee extends, against its stop
-        assert action[4] > 0.0  # the trailing foot is behind the stance foot: the swing knee flexes
+    assert rule_baselines.make("passive", env).predict(obs)[0][4] > 0.0  # the trailing foot is behind: it flexes
+    double = obs.copy()
+    double[6] = 1.0
+    assert rule_baselines.make("passive", env).predict(double)[0][4] < 0.0  # both feet down: straight
     tilted = obs.copy()
     if n_actions == 6:
         tilted[12] = 0.2  # torso pitched forward
         assert rule_baselines.make("passive", env).predict(tilted)[0][5] < 0.0
+
+
+def _swing_leg_state(env, hip: float, knee: float):
+    """The knee walker's MuJoCo model standing on leg a with swing leg b at ``hip`` (thigh pitch) and ``knee``,
+    its foot level: mass matrix of (hip, knee) with the foot's pitch held, and their gravity forces with the foot
+    held by its levelling servo, a torque between shank and foot (so not MuJoCo's ankle row, which it cancels)."""
+    import mujoco
+
+    walker = env.unwrapped.walker
+    walker.set_gait_state(0.0, 0.0, 0.0, 0.0)
+    m, d = walker.model, walker.data
+    dofs = [int(m.joint(name).dofadr[0]) for name in ("hip", "knee_b", "ankle_b")]
+    d.qpos[m.joint("hip").qposadr[0]] = hip
+    d.qpos[m.joint("knee_b").qposadr[0]] = knee
+    d.qpos[m.joint("ankle_b").qposadr[0]] = -hip - knee
+    mujoco.mj_forward(m, d)
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, full)
+    hold_foot_pitch = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, -1.0]])  # d(ankle) = −d(hip) − d(knee)
+    mass = hold_foot_pitch.T @ full[np.ix_(dofs, dofs)] @ hold_foot_pitch
+    gravity = -d.qfrc_bias[dofs[:2]]
+    return mass, gravity
+
+
+@pytest.mark.parametrize("hip, knee", [(0.3, 0.2), (-0.2, 0.9), (0.0, 0.0)])
+def test_swing_leg_model_is_the_mujoco_knee_walkers_swing_leg(hip, knee):
+    """rule_baselines.limbs.SwingLeg: mass matrix and gravity of the swing leg hung from a fixed hip, its foot held
+    level, are MuJoCo's (point masses: up to their 1e-6 kg·m² inertias)."""
+    from rule_baselines.limbs import SwingLeg
+
+    env = gym.make("biped_envs/KneeWalkerWalk-v0")
+    mass, gravity = _swing_leg_state(env, hip, knee)
+    leg = SwingLeg.from_params(env.unwrapped.walker_params)
+    model_mass, bias = leg.dynamics(hip, knee, 0.0, 0.0)
+    np.testing.assert_allclose(model_mass, mass, atol=1e-4)
+    np.testing.assert_allclose(-bias, gravity, atol=1e-3)
+
+
+def _knee_walk_trace(env_id="biped_envs/KneeWalkerWalk-v0", seed=0, steps=600):
+    env = gym.make(env_id)
+    policy = rule_baselines.make("thesis", env)
+    obs, info = env.reset(seed=seed)
+    act = episode_actor(policy)
+    trace = []
+    for _ in range(steps):
+        action = act(obs)
+        next_obs, _, terminated, truncated, info = env.step(action)
+        trace.append((obs, action, info))
+        obs = next_obs
+        if terminated or truncated:
+            break
+    return trace, info
+
+
+def test_thesis_walks_the_knee_walker_with_its_knee_gait():
+    """On the knee walker the thesis rule walks with a knee gait: the swing knee flexes for ground clearance
+    (> 0.3 rad in every step), is straight (< 0.05 rad) when its foot lands, and its servo does not chatter (the
+    joint PD it replaced, at the 10 ms control step, reversed its saturated torque every step)."""
+    trace, info = _knee_walk_trace()
+    assert not info["fallen"] and info["steps_taken"] >= 8
+    strikes = [i for i, (_, _, step_info) in enumerate(trace) if step_info["heel_strike"]]
+    for before, after in zip(strikes, strikes[1:]):
+        step = [obs for obs, _, _ in trace[before + 1:after + 1]]
+        assert max(obs[9] for obs in step) > 0.3
+        assert step[-1][9] < 0.05
+    swing = [action[4] for obs, action, _ in trace if obs[6] < 0.5]
+    reversals = sum(1 for a, b in zip(swing, swing[1:]) if a * b < 0.0 and abs(a - b) > 0.5)
+    assert reversals < 0.05 * len(swing)
+
+
+def test_thesis_knee_push_off_keeps_the_front_foot_on_the_ground():
+    """Rule 1 on the light knee walker with its long toe: the push-off keeps the front foot loaded (at least 5 %
+    of the weight) until the rear foot leaves; unshrunk, its saturated rear ankle lifted the front foot at once.
+    The first control step is left out: the walker starts with its knee stops and contacts undeflected, and while
+    they settle the loads swing between the feet whatever the torques (123 N / 20 N with none)."""
+    env = gym.make("biped_envs/KneeWalkerStart-v0")
+    policy = rule_baselines.make("thesis", env)
+    obs, info = env.reset(seed=100)
+    act = episode_actor(policy)
+    weight = env.unwrapped.walker_params.total_mass * 9.81
+    obs, _, _, _, info = env.step(act(obs))
+    front_loads = []
+    while obs[6] > 0.5:
+        obs, _, terminated, _, info = env.step(act(obs))
+        assert not terminated, info["fall_reason"]
+        if obs[6] > 0.5:
+            front_loads.append(env.unwrapped.walker.foot_contacts()[0].normal_force)
+    assert len(front_loads) > 20 and min(front_loads) > 0.05 * weight
 
 
 def test_thesis_memory_works_through_sb3_evaluate_policy():
