@@ -132,6 +132,8 @@ class KneeGait:
         max_flexion: the swing knee's largest target flexion (rad).
         clearance: ankle height (m) the swing knee keeps while its foot is behind the stance foot.
         extend_angle: how far (rad) the swing leg gets ahead of the stance leg before the knee's target is straight.
+        straight_tolerance: the swing knee's flexion (rad) below which it counts as straight for the hip's
+            retraction torque.
         torso_stiffness, torso_damping: the torso's PD towards upright; the stiffness exceeds the 5 kg torso's
             gravity moment per radian (24.5 N·m/rad), so it stands.
     """
@@ -144,6 +146,7 @@ class KneeGait:
     max_flexion: float = 1.0
     clearance: float = 0.03
     extend_angle: float = 0.3
+    straight_tolerance: float = 0.1
     torso_stiffness: float = 100.0
     torso_damping: float = 22.0
 
@@ -210,6 +213,11 @@ class KneeGait:
         knee = free + share * hip
         if target <= 0.0 and q < 0.02:
             return hip, min(knee, 0.0) - self.knee_hold  # straight: the stop holds what would extend it further
+        if target <= 0.0 and q > self.straight_tolerance and hip * share > 0.0:
+            # The knee must straighten before the foot lands, and a hip torque pulling the thigh back (the rule's
+            # swing-leg retraction) flexes it: it waits. Without this the torso walker landed on a knee still bent
+            # 0.46 rad and slipped (TorsoWalkerWalk seed 115).
+            hip, knee = 0.0, free
         if abs(knee) > self.knee_limit:
             bound = math.copysign(self.knee_limit, knee)
             hip = float(np.clip((bound - free) / share, min(0.0, hip), max(0.0, hip)))

@@ -224,11 +224,13 @@ def _knee_walk_trace(env_id="biped_envs/KneeWalkerWalk-v0", seed=0, steps=600):
     return trace, info
 
 
-def test_thesis_walks_the_knee_walker_with_its_knee_gait():
-    """On the knee walker the thesis rule walks with a knee gait: the swing knee flexes for ground clearance
-    (> 0.3 rad in every step), is straight (< 0.05 rad) when its foot lands, and its servo does not chatter (the
-    joint PD it replaced, at the 10 ms control step, reversed its saturated torque every step)."""
-    trace, info = _knee_walk_trace()
+@pytest.mark.parametrize("env_id, seed", [("biped_envs/KneeWalkerWalk-v0", 0), ("biped_envs/TorsoWalkerWalk-v0", 115)])
+def test_thesis_walks_the_knee_walkers_with_their_knee_gait(env_id, seed):
+    """On the knee and torso walkers the thesis rule walks with a knee gait: the swing knee flexes for ground
+    clearance (> 0.3 rad in every step), is straight (< 0.05 rad) when its foot lands, and its servo does not
+    chatter (the joint PD it replaced, at the 10 ms control step, reversed its saturated torque every step).
+    Torso seed 115 landed on a knee bent 0.46 rad while the hip's retraction torque held it bent."""
+    trace, info = _knee_walk_trace(env_id, seed)
     assert not info["fallen"] and info["steps_taken"] >= 8
     strikes = [i for i, (_, _, step_info) in enumerate(trace) if step_info["heel_strike"]]
     for before, after in zip(strikes, strikes[1:]):
