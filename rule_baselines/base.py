@@ -16,7 +16,9 @@ entries 3–5: stance knee, swing knee, torso; observations 8–13) every rule g
 assumes: the stance knee is locked on its straight stop, the swing knee flexes for ground clearance (the role of
 the compass gait's ignored scuffing, thesis §3.4.1) through a servo that accounts for the swing leg's dynamics
 under the rule's hip torque, and is straight before it lands; in double support both knees are straight; the
-torso is servoed upright. The hip, ankle and push-off laws of the rule are unchanged.
+torso is servoed upright. The rule's ankle and push-off laws are unchanged; its hip torque is applied as it
+asks, except where the swing knee could not follow it (the knee gait then shrinks it). The ``thesis`` rule adds
+knee-walker adaptations of its own (rule_baselines.knee_thesis).
 """
 
 from __future__ import annotations
@@ -44,11 +46,12 @@ class RulePolicy:
         base = env.unwrapped
         self.params: CompassGaitParams = base.params
         # The first three action entries of every walker env are hip, stance ankle, trailing ankle; knee and torso
-        # walkers add stance knee, swing knee (and torso), which the limb servos drive.
+        # walkers add stance knee, swing knee (and torso), which the knee gait drives.
         self.torque_limits = np.asarray(base.torque_limits, dtype=np.float64)
         self.n_actions = len(self.torque_limits)
         walker = getattr(base, "walker", None)
-        self.limbs = KneeGait.for_walker(base.walker_params, self.torque_limits[3]) if walker is not None and walker.has_knees else None
+        has_knees = walker is not None and walker.has_knees
+        self.limbs = KneeGait.for_walker(base.walker_params, self.torque_limits[3]) if has_knees else None
         self.action_space = env.action_space
         self.observation_space = env.observation_space
 

@@ -15,10 +15,11 @@ walker the rule assumes:
   that the knee follows an acceleration chosen by a PD in acceleration units: the leg then answers the hip torque
   with its rigid-leg inertia (2.2 kg·m²), as the rule's hip servo assumes, and the knee's loop gains are
   independent of the inertia;
-- **knee target from ground clearance** (the role of the compass gait's ignored scuffing, thesis §3.4.1): the knee
-  flexes just enough to hold the ankle ``clearance`` above the ground while the swing foot is behind the stance
-  foot, the height tapering to below the ground as the swing leg gets ``extend_angle`` ahead of the stance leg,
-  so the knee is straight before the heel strike;
+- **knee target from ground clearance** (the role of the compass gait's ignored scuffing, thesis §3.4.1): while
+  the swing foot is behind the stance foot the knee flexes enough to pass it ``clearance`` above the ground; ahead
+  of it, enough to hold the ankle at a height tapering from ``clearance`` to below the ground as the swing leg gets
+  ``extend_angle`` ahead of the stance leg, so the knee is straight before the heel strike; while it must
+  straighten, a hip torque that would bend it (the rule's swing-leg retraction) waits;
 - **torso upright**: a PD to the ground normal (thesis Fig. 6.1 C's torso "keeps the CoM within the foot").
 """
 
@@ -156,6 +157,7 @@ class KneeGait:
         check_range("max_flexion", self.max_flexion, 0.0, 2.6)
         check_range("clearance", self.clearance, 0.0, 0.5)
         check_range("extend_angle", self.extend_angle, 0.0, 1.5, low_open=True)
+        check_range("straight_tolerance", self.straight_tolerance, 0.0, 2.6)
 
     @classmethod
     def for_walker(cls, walker_params, knee_limit: float, **params) -> "KneeGait":
