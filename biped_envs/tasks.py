@@ -38,6 +38,20 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from biped_envs.models.params import check_range
+from biped_envs.models.rewards import (
+    K_CTRL_WEIGHT,
+    K_ENERGY_WEIGHT,
+    K_HEALTHY,
+    K_MIN_STEPS,
+    K_PROGRESS,
+    K_PROGRESS_WEIGHT,
+    K_SPEED_SUCCESS,
+    K_TARGET_SPEED,
+    K_WEIGHT_LENGTH,
+    N_KERNEL_COEFFICIENTS,
+    PROGRESS_FORWARD,
+    PROGRESS_SPEED,
+)
 
 # Thesis ch. 3.5: the passive walker's initial condition (θ_st, θ_sw, θ̇_st, θ̇_sw) on a 3° slope.
 THESIS_PASSIVE_STATE = (-0.2720, 0.2720, 1.09, 0.30)
@@ -161,6 +175,37 @@ class Task:
     def is_success(self, summary: EpisodeSummary) -> bool | np.ndarray:
         return (np.logical_not(summary.fallen) & (summary.steps_taken >= self.min_steps)
                 & np.logical_not(summary.at_rest))
+
+    # --- the same, for kernels -----------------------------------------------------------------------------
+    def kernel_coefficients(self) -> np.ndarray | None:
+        """This task's reward and success as the numbers (``K_*`` entries) that the kernels of
+        ``biped_envs.models.rewards`` evaluate, or None where they do not know them: any class but the four built-in
+        tasks (a subclass may redefine its reward), whose envs then call the methods above.
+
+        Read at every step, so that a task parameter changed between steps (a curriculum) takes effect as it does
+        in the methods.
+        """
+        form = _KERNEL_FORMS.get(type(self))
+        if form is None:
+            return None
+        progress, speed_success = form
+        c = np.zeros(N_KERNEL_COEFFICIENTS)
+        c[K_PROGRESS] = progress
+        c[K_PROGRESS_WEIGHT] = getattr(self, "forward_reward_weight" if progress == PROGRESS_FORWARD
+                                       else "speed_reward_weight")
+        c[K_TARGET_SPEED] = getattr(self, "target_speed", 0.0)
+        c[K_HEALTHY] = self.healthy_reward
+        c[K_ENERGY_WEIGHT] = self.energy_cost_weight
+        c[K_CTRL_WEIGHT] = self.ctrl_cost_weight
+        c[K_WEIGHT_LENGTH] = self.weight_length
+        c[K_MIN_STEPS] = self.min_steps
+        c[K_SPEED_SUCCESS] = speed_success
+        return c
+
+    def kernel_term_names(self) -> tuple[str, ...]:
+        """The names of the terms ``kernel_reward_terms`` returns, in its order (that of ``reward_terms``)."""
+        progress = _KERNEL_FORMS[type(self)][0]
+        return ("forward" if progress == PROGRESS_FORWARD else "speed", "alive", "energy", "ctrl")
 
 
 @dataclass
@@ -303,6 +348,15 @@ class RecoverTask(LevelGroundTask):
         p = self.stop_probability
         stops = np.array([p > 0.0 and g.random() < p for g in generators], dtype=bool)
         return bool(stops[0]) if single else stops
+
+
+# (progress term, speed success) of each task class the kernels know; exact classes only (see kernel_coefficients).
+_KERNEL_FORMS: dict[type, tuple[float, float]] = {
+    PassiveTask: (PROGRESS_FORWARD, 0.0),
+    WalkTask: (PROGRESS_SPEED, 1.0),
+    StartTask: (PROGRESS_SPEED, 0.0),
+    RecoverTask: (PROGRESS_SPEED, 0.0),
+}
 
 
 TASKS: dict[str, type[Task]] = {

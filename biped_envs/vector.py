@@ -1,10 +1,15 @@
 """The batched analytic walker: ``num_envs`` compass gaits stepped together by one parallel kernel.
 
 ``gym.make_vec("biped_envs/CompassGaitWalk-v0", num_envs=4096)`` returns a ``CompassGaitVectorEnv`` (it is every
-analytic ID's ``vector_entry_point``). Its physics is ``biped_envs.models.batch.step_walkers``, a numba ``prange``
-of the ``walker_step`` that ``CompassGaitEnv`` calls, and its task logic and ``info`` are the same functions the
-single env calls, on arrays; so each env of the batch follows, to the last bit, the trajectory ``gym.make`` gives it
-for the same seed and actions.
+analytic ID's ``vector_entry_point``). A step is one pass of ``biped_envs.models.batch.step_envs`` over the rows, on
+every core: the ``walker_step`` that ``CompassGaitEnv`` calls, the readout, and the reward terms, episode end and
+``info`` numbers of ``batch.env_outputs_row``, the function the single env calls on its one walker. What is left to
+Python is what needs each env's random generator (starts, pushes, stops, in the order the single env draws them) and
+the dict of arrays Gymnasium returns. So each env of the batch follows, to the last bit, the trajectory ``gym.make``
+gives it for the same seed and actions.
+
+A task the kernels do not know (a ``Task`` subclass: ``Task.kernel_coefficients`` is None) takes the generic path:
+the physics batched as above, then the task's methods and ``walker_info`` on arrays, as the single env does.
 """
 
 from __future__ import annotations
@@ -16,9 +21,18 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from biped_envs.envs.compass_gait import MAX_SUBSTEP, CompassGaitEnv, initial_walker_state, walker_info
+from biped_envs.envs.compass_gait import (
+    _FALL_REASONS,
+    _PHASE_NAMES,
+    MAX_SUBSTEP,
+    CompassGaitEnv,
+    info_from_outputs,
+    start_arrays,
+    walker_info,
+)
+from biped_envs.models import batch as bt
 from biped_envs.models import walker as wk
-from biped_envs.models.batch import HIP_X, N_OBS, N_READOUT, read_walkers, step_walkers, walker_readout
+from biped_envs.models.batch import HIP_X, N_OBS, N_READOUT, step_walkers, walker_readout
 from biped_envs.models.compass_gait import N_INPUT, U_HIP, U_PUSH_X, U_TRAILING_ANKLE, WORK
 from biped_envs.tasks import Start, StepOutcome, validated_gait_state
 
@@ -27,8 +41,8 @@ class CompassGaitVectorEnv(VectorEnv):
     """
     ## Description
     ``num_envs`` independent copies of ``biped_envs.envs.CompassGaitEnv`` (same walker, same task, same arguments)
-    advanced by one batched kernel: ``walker_step`` on each row of a ``(num_envs, N_WALKER)`` array in a numba
-    ``prange``, every env meeting its own heel strikes, toe-offs and falls exactly inside the control step. The
+    advanced by one batched kernel: ``walker_step`` on each row of a ``(num_envs, N_WALKER)`` array, in chunks on a
+    thread pool, every env meeting its own heel strikes, toe-offs and falls exactly inside the control step. The
     spaces, rewards, ``info`` keys and episode end are those of the single env (see its docstring), batched.
 
     ## Autoreset
@@ -105,6 +119,10 @@ class CompassGaitVectorEnv(VectorEnv):
         self._time = np.zeros(n)
         self._elapsed_steps = np.zeros(n, dtype=np.int64)
         self._start_x = np.zeros(n)
+        self._actions = np.zeros((n, 3))  # the last actions, clipped
+        self._before = np.zeros((n, 2))  # hip position and work before the step, for the reward
+        self._everywhere = np.ones(n, dtype=bool)
+        self._generic_terms: tuple[str, ...] = ()
         self._rngs: list[np.random.Generator | None] = [None] * n
         self._has_reset = False
 
@@ -125,49 +143,52 @@ class CompassGaitVectorEnv(VectorEnv):
             if seeds[i] is not None or self._rngs[i] is None:
                 self._rngs[i], _ = seeding.np_random(seeds[i])
         self._reset_envs(envs, self._template._init_state if init_state is None else init_state)
-        info = walker_info(self.task, self.params, self._states[envs], self._readouts[envs], self._start_x[envs],
-                           self._time[envs], {})
+        # The envs not reset report nothing (zeros under a False mask), as SyncVectorEnv's do.
+        outputs = bt.new_outputs(n, np.zeros)
+        self._outputs(envs, False, outputs, self._actions)
         present = np.zeros(n, dtype=bool)
         present[envs] = True
-        return self._readouts[:, :N_OBS].copy(), _batched_infos(info, envs, present)
+        return self._readouts[:, :N_OBS].copy(), _masked(info_from_outputs(outputs, ()), present)
 
     def step(self, actions):
         if not self._has_reset:
             raise RuntimeError("call reset() before step()")
-        actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, 3)
-        if not np.isfinite(actions).all():
+        actions = np.asarray(actions)
+        if actions.dtype not in (np.float32, np.float64):
+            actions = actions.astype(np.float64)
+        if not bt.clip_actions(actions.reshape(self.num_envs, 3), self._actions):
             raise ValueError("actions must be finite")
-        actions = actions.clip(-1.0, 1.0)
-        states, inputs, task = self._states, self._inputs, self.task
-        inputs[:, U_HIP:U_TRAILING_ANKLE + 1] = actions * self._torque_scale
-        inputs[:, U_PUSH_X] = task.push_force(self._time, self._rngs)
-        x_before, work_before = self._readouts[:, HIP_X].copy(), states[:, WORK].copy()
-        # Step and readout in one pass over the rows; a walker the task stops at its heel strike is read again.
-        step_walkers(states, inputs, self._p, self.dt, MAX_SUBSTEP, self._readouts)
-        struck = np.flatnonzero((states[:, wk.HEEL_STRUCK] != 0.0) & (states[:, wk.MODE] == wk.SINGLE))
+        actions, states, task = self._actions, self._states, self.task
+        push = task.push_force(self._time, self._rngs)  # at the time the step starts
+        self._time += self.dt
+        self._elapsed_steps += 1
+        observations = np.empty((self.num_envs, N_OBS))
+        coefficients = task.kernel_coefficients()
+        if coefficients is not None:  # physics, readout, reward and info in one pass over the rows
+            outputs = bt.new_outputs(self.num_envs)
+            bt.step_envs(states, self._inputs, self._readouts, observations, actions, push, self._torque_scale,
+                         self._before, self._time, self._start_x, outputs, coefficients, self._p, self.dt,
+                         MAX_SUBSTEP)
+        else:
+            outputs = self._step_generic(actions, push, observations)
+        # A walker the task stops at its heel strike is read, and reports, again.
+        struck = np.flatnonzero(outputs[1][bt.B_HEEL_STRIKE] & (outputs[2][bt.I_MODE] == wk.SINGLE))
         if struck.size:
             stopped = struck[task.stop_at_heel_strike([self._rngs[i] for i in struck])]
             for i in stopped:
                 wk.come_to_rest(states[i])
-                walker_readout(states[i], inputs[i], self._p, self._readouts[i])
-        self._time += self.dt
-        self._elapsed_steps += 1
-        fallen = states[:, wk.MODE] == wk.FALLEN
-        outcome = StepOutcome(dx=self._readouts[:, HIP_X] - x_before, dt=self.dt,
-                              positive_work=states[:, WORK] - work_before, action=actions, fallen=fallen)
-        terms = task.reward_terms(outcome)
-        rewards = sum(terms.values())
-        info = walker_info(task, self.params, states, self._readouts, self._start_x, self._time, terms)
-        observations = self._readouts[:, :N_OBS].copy()
-        terminated = fallen
+                walker_readout(states[i], self._inputs[i], self._p, self._readouts[i])
+                observations[i] = self._readouts[i, :N_OBS]
+            if stopped.size:
+                self._outputs(stopped, True, outputs, actions)
+        rewards, terminated = outputs[0][bt.F_REWARD], outputs[1][bt.B_TERMINATED]
         truncated = (self._elapsed_steps >= self.max_episode_steps if self.max_episode_steps is not None
                      else np.zeros(self.num_envs, dtype=bool))
-        everywhere = np.ones(self.num_envs, dtype=bool)
-        infos = _batched_infos(info, slice(None), everywhere)
         ended = np.flatnonzero(terminated | truncated)
-        if ended.size:
-            infos = self._autoreset(ended, observations, info, infos)
-        return observations, rewards, terminated, truncated, infos
+        if not ended.size:
+            return observations, rewards, terminated, truncated, _masked(info_from_outputs(outputs, self._terms),
+                                                                         self._everywhere)
+        return observations, rewards, terminated, truncated, self._autoreset(ended, observations, outputs)
 
     def render(self):
         return None
@@ -203,63 +224,126 @@ class CompassGaitVectorEnv(VectorEnv):
             return np.array([validated_gait_state(row) for row in states[envs]])
         return np.broadcast_to(validated_gait_state(states), (envs.size, 4))
 
-    def _reset_envs(self, envs: np.ndarray, init_state) -> None:
-        """Start new episodes in ``envs`` (what ``CompassGaitEnv.reset`` does, for those rows)."""
+    @property
+    def _terms(self) -> tuple[str, ...]:
+        """The names of the reward terms in the outputs."""
+        if self.task.kernel_coefficients() is not None:
+            return self.task.kernel_term_names()
+        return self._generic_terms
+
+    def _reset_envs(self, envs: np.ndarray, init_state, observations: np.ndarray | None = None) -> None:
+        """Start new episodes in ``envs`` (what ``CompassGaitEnv.reset`` does, for those rows), their first
+        observations into ``observations`` (n × ``N_OBS``) if given."""
         rngs = [self._rngs[i] for i in envs]
         if init_state is not None:
             start = Start(gait_state=self._validated_init_states(init_state, envs))
         else:
             start = self.task.sample_start(rngs)
-        self._states[envs] = initial_walker_state(start)
+        gait, half_angle, from_gait = start_arrays(start)
+        if observations is None:
+            observations = np.empty((self.num_envs, N_OBS))
+        bt.start_envs(envs, gait, half_angle, from_gait, self._states, self._inputs, self._readouts, observations,
+                      self._time, self._start_x, self._p)
         self.task.reset_disturbances(rngs, envs=None if envs.size == self.num_envs else envs)
-        self._inputs[envs] = 0.0
-        self._time[envs] = 0.0
         self._elapsed_steps[envs] = 0
-        readouts = np.empty((envs.size, N_READOUT))
-        read_walkers(self._states[envs], self._inputs[envs], self._p, readouts)
-        self._readouts[envs] = readouts
-        self._start_x[envs] = readouts[:, HIP_X]
 
-    def _autoreset(self, ended: np.ndarray, observations: np.ndarray, info: dict[str, np.ndarray],
-                   infos: dict[str, Any]) -> dict[str, Any]:
+    def _autoreset(self, ended: np.ndarray, observations: np.ndarray, outputs) -> dict[str, Any]:
         """Same-step autoreset of the envs ``ended``: terminal observation and info into ``final_obs`` and
-        ``final_info``, then their first observation and reset info in place of the terminal ones."""
-        ended_mask = np.zeros(self.num_envs, dtype=bool)
+        ``final_info``, then their first observation and reset info in place of the terminal ones (the reward and
+        the episode end stay the terminal ones)."""
+        n, terms = self.num_envs, self._terms
+        ended_mask = np.zeros(n, dtype=bool)
         ended_mask[ended] = True
-        final_obs = np.full(self.num_envs, None, dtype=object)
+        final_obs = np.empty(n, dtype=object)  # None everywhere
         for i in ended:
             final_obs[i] = observations[i].copy()
-        final_info = _batched_infos(info, slice(None), ended_mask)
-        self._reset_envs(ended, self._template._init_state)
-        observations[ended] = self._readouts[ended, :N_OBS]
-        reset_info = walker_info(self.task, self.params, self._states[ended], self._readouts[ended],
-                                 self._start_x[ended], self._time[ended], {})
-        for key, value in info.items():
-            infos[key] = value.copy()
-            if key in reset_info:
-                infos[key][ended] = reset_info[key]
-            elif ended.size < self.num_envs:  # a reward term: the reset info has none
-                infos[key][ended] = 0
-                infos["_" + key] = ~ended_mask
-            else:  # ... and no env has it now
-                del infos[key], infos["_" + key]
+        info = info_from_outputs(outputs, terms)  # views of the tables, which the reset rows overwrite
+        # One copy per table, not one per entry: the terminal info of every env, valid where ended_mask is True.
+        final_info = _masked(info_from_outputs(tuple(table.copy() for table in outputs), terms,
+                                               (info["phase"].copy(), info["fall_reason"].copy())), ended_mask)
+        self._reset_envs(ended, self._template._init_state, observations)
+        self._outputs(ended, False, outputs, self._actions)  # reward terms 0 there
+        codes = outputs[2][:, ended]
+        info["phase"][ended] = _PHASE_NAMES[codes[bt.I_MODE]]
+        info["fall_reason"][ended] = _FALL_REASONS[codes[bt.I_FALL_REASON]]
+        infos = _masked(info, self._everywhere)
+        for name in terms:  # the reset info has no reward terms
+            if ended.size < n:
+                infos["_reward_" + name] = ~ended_mask
+            else:
+                del infos["reward_" + name], infos["_reward_" + name]
         infos["final_obs"], infos["_final_obs"] = final_obs, ended_mask
         infos["final_info"], infos["_final_info"] = final_info, ended_mask.copy()
         return infos
 
+    # --- outputs -----------------------------------------------------------------------------------------------
+    def _outputs(self, rows: np.ndarray, stepped: bool, outputs, actions: np.ndarray) -> None:
+        """The outputs (``batch.env_outputs_row``) of the envs ``rows`` after a step (``stepped``, under the clipped
+        ``actions``) or a reset, into their columns of ``outputs``."""
+        coefficients = self.task.kernel_coefficients()
+        if coefficients is None:
+            self._outputs_generic(rows, stepped, outputs, actions)
+            return
+        bt.env_outputs(rows, stepped, self._states, self._readouts, actions, self._before, self._time,
+                       self._start_x, outputs, coefficients, self._p, self.dt)
 
-def _batched_infos(info: dict[str, np.ndarray], rows, present: np.ndarray) -> dict[str, Any]:
-    """``info`` (arrays over the envs ``rows``) as a Gymnasium vector-env info dict over all the envs, each key with
-    its ``_key`` mask ``present``."""
-    n = present.shape[0]
+    def _step_generic(self, actions: np.ndarray, push, observations: np.ndarray):
+        """``bt.step_envs`` for a task the kernels do not know: the physics batched, the task's methods on arrays.
+        Returns the outputs, with as many reward terms as the task has."""
+        self._inputs[:, U_HIP:U_TRAILING_ANKLE + 1] = actions * self._torque_scale
+        self._inputs[:, U_PUSH_X] = push
+        self._before[:, 0], self._before[:, 1] = self._readouts[:, HIP_X], self._states[:, WORK]
+        step_walkers(self._states, self._inputs, self._p, self.dt, MAX_SUBSTEP, self._readouts)
+        observations[:] = self._readouts[:, :N_OBS]
+        outputs = bt.new_outputs(self.num_envs, n_terms=0)
+        terms = self._outputs_generic(np.arange(self.num_envs), True, outputs, actions)
+        if len(terms) == 0:
+            return outputs
+        outputs = (np.concatenate([outputs[0][:bt.F_TERMS], np.array(list(terms.values()))]), *outputs[1:])
+        return outputs
+
+    def _outputs_generic(self, rows: np.ndarray, stepped: bool, outputs, actions: np.ndarray) -> dict:
+        """``_outputs`` by ``walker_info`` and the task's ``reward_terms``, which it returns (those that fit the
+        tables are written into them)."""
+        F, B, I, P = outputs
+        states, readouts = self._states[rows], self._readouts[rows]
+        terms = {}
+        if stepped:
+            fallen = states[:, wk.MODE] == wk.FALLEN
+            outcome = StepOutcome(dx=readouts[:, HIP_X] - self._before[rows, 0], dt=self.dt,
+                                  positive_work=states[:, WORK] - self._before[rows, 1], action=actions[rows],
+                                  fallen=fallen)
+            terms = self.task.reward_terms(outcome)
+            self._generic_terms = tuple(terms)
+            F[bt.F_REWARD, rows] = sum(terms.values())
+            B[bt.B_TERMINATED, rows] = fallen
+        info = walker_info(self.task, self.params, states, readouts, self._start_x[rows], self._time[rows], terms)
+        F[bt.F_TERMS:, rows] = 0.0
+        for k, value in enumerate(list(terms.values())[:F.shape[0] - bt.F_TERMS]):
+            F[bt.F_TERMS + k, rows] = value
+        for key, row in _GENERIC_FLOATS.items():
+            F[row, rows] = info[key]
+        for key, row in _GENERIC_BOOLS.items():
+            B[row, rows] = info[key]
+        I[bt.I_STEPS, rows] = info["steps_taken"]
+        I[bt.I_MODE, rows] = states[:, wk.MODE]
+        I[bt.I_FALL_REASON, rows] = states[:, wk.FALL_REASON]
+        P[rows] = info["post_impact_state"]
+        return terms
+
+
+# Where the generic path (_outputs_generic) puts walker_info's entries in the output tables.
+_GENERIC_FLOATS = {"x_position": bt.F_X_POSITION, "x_velocity": bt.F_X_VELOCITY, "distance": bt.F_DISTANCE,
+                   "zmp": bt.F_ZMP, "positive_work": bt.F_POSITIVE_WORK, "cot": bt.F_COT}
+_GENERIC_BOOLS = {"heel_strike": bt.B_HEEL_STRIKE, "zmp_in_support": bt.B_ZMP_IN_SUPPORT, "slip": bt.B_SLIP,
+                  "fallen": bt.B_FALLEN, "is_success": bt.B_SUCCESS}
+
+
+def _masked(info: dict[str, Any], present: np.ndarray) -> dict[str, Any]:
+    """``info`` (arrays over all the envs) as a Gymnasium vector-env info dict: each key with its ``_key`` mask
+    ``present`` (a copy each, as SyncVectorEnv gives them)."""
     infos: dict[str, Any] = {}
     for key, value in info.items():
-        value = np.asarray(value)
-        if not isinstance(rows, slice):
-            full = np.zeros((n, *value.shape[1:]), dtype=value.dtype) if value.dtype != object else \
-                np.full(n, None, dtype=object)
-            full[rows] = value
-            value = full
         infos[key] = value
         infos["_" + key] = present.copy()
     return infos

@@ -13,7 +13,8 @@ from agents.vec_env import SB3VecEnvAdapter
 from biped_envs import analysis
 from biped_envs.models import batch
 from biped_envs.models.params import CompassGaitParams
-from biped_envs.tasks import THESIS_PASSIVE_STATE
+from biped_envs.envs import CompassGaitEnv
+from biped_envs.tasks import TASKS, THESIS_PASSIVE_STATE
 from biped_envs.vector import CompassGaitVectorEnv
 
 ANALYTIC_IDS = [f"biped_envs/CompassGait{task}-v0" for task in ("Passive", "Walk", "Start", "Recover")]
@@ -94,6 +95,113 @@ def test_every_env_of_the_batch_follows_gym_make_with_seed_plus_its_index(env_id
         resets += int((step[2] | step[3]).sum())
     # The comparison went through the events it is meant to check.
     assert heel_strikes >= min_strikes and falls >= min_falls and resets > falls
+
+
+def _generic(task_name: str, **kwargs):
+    """The built-in task as a class the kernels do not know: its envs call the task's methods (the reference)."""
+    return type(f"Generic{task_name}", (TASKS[task_name],), {})(**kwargs)
+
+
+# (task, its parameters, torque scale of the random half): each exercises the kernels' reward and success branches.
+KERNEL_CASES = [
+    ("Passive", {}, 1.0),
+    ("Walk", {}, 1.0),
+    ("Start", {}, 1.0),
+    ("Recover", {"push_interval": 0.3, "stop_probability": 0.3}, 0.2),
+]
+
+
+@pytest.mark.parametrize("task, task_kwargs, scale", KERNEL_CASES)
+def test_the_kernels_rewards_and_infos_are_the_task_methods_bit_for_bit(task, task_kwargs, scale):
+    """The fused step (tasks' kernels, batch.env_outputs_row) against the generic path, which calls the task's
+    methods and walker_info on arrays: the same numbers to the last bit, autoresets included."""
+    num_envs, seed = 6, 3
+    fused = CompassGaitVectorEnv(num_envs, max_episode_steps=120, task=TASKS[task](**task_kwargs))
+    generic = CompassGaitVectorEnv(num_envs, max_episode_steps=120, task=_generic(task, **task_kwargs))
+    assert fused.task.kernel_coefficients() is not None and generic.task.kernel_coefficients() is None
+    fused.reset(seed=seed)
+    generic.reset(seed=seed)
+    rng = np.random.default_rng(1)
+    ends = 0
+    for t in range(250):
+        actions = _actions(rng, num_envs, scale)
+        ours, theirs = fused.step(actions), generic.step(actions)
+        for mine, ref, what in zip(ours[:4], theirs[:4], ("obs", "reward", "terminated", "truncated")):
+            assert mine.dtype == ref.dtype and np.array_equal(mine, ref, equal_nan=True), f"{what} at step {t}"
+        _assert_infos_identical(ours[4], theirs[4], f"step {t}")
+        ends += int((ours[2] | ours[3]).sum())
+    assert ends >= 3
+
+
+def _assert_infos_identical(ours: dict, reference: dict, where: str) -> None:
+    assert set(ours) == set(reference), f"{where}: keys differ: {set(ours) ^ set(reference)}"
+    for key, ref in reference.items():
+        value = ours[key]
+        if key == "final_info":
+            _assert_infos_identical(value, ref, where + " final_info")
+            continue
+        present = reference.get("_" + key, np.ones(len(ref), dtype=bool))
+        if key == "final_obs":
+            assert all(np.array_equal(value[i], ref[i]) for i in np.flatnonzero(present)), where
+            continue
+        assert value.dtype == ref.dtype, f"{where}: {key} dtype {value.dtype} != {ref.dtype}"
+        assert np.array_equal(value[present], ref[present], equal_nan=ref.dtype != object), f"{where}: {key}"
+
+
+@pytest.mark.parametrize("task, task_kwargs, scale", KERNEL_CASES)
+def test_the_single_env_reports_what_the_task_methods_give(task, task_kwargs, scale):
+    """The single env's kernel path (batch.env_outputs_row on its walker) against its path through the task's
+    methods and walker_info: the same reward and info, with the same Python types."""
+    fused = CompassGaitEnv(task=TASKS[task](**task_kwargs))
+    generic = CompassGaitEnv(task=_generic(task, **task_kwargs))
+    rng = np.random.default_rng(2)
+    for episode in range(3):
+        _, info = fused.reset(seed=episode)
+        _, ref_info = generic.reset(seed=episode)
+        _assert_info_identical(info, ref_info, f"reset {episode}")
+        for t in range(200):
+            action = rng.uniform(-scale, scale, 3) if t % 2 else np.zeros(3)
+            obs, reward, terminated, truncated, info = fused.step(action)
+            ref_obs, ref_reward, ref_terminated, ref_truncated, ref_info = generic.step(action)
+            assert np.array_equal(obs, ref_obs) and (terminated, truncated) == (ref_terminated, ref_truncated)
+            assert type(reward) is type(ref_reward) and (reward == ref_reward or math.isnan(ref_reward))
+            _assert_info_identical(info, ref_info, f"episode {episode} step {t}")
+            if terminated:
+                break
+
+
+def _assert_info_identical(info: dict, reference: dict, where: str) -> None:
+    assert list(info) == list(reference), where
+    for key, ref in reference.items():
+        # The methods' path leaves some numbers numpy float64 (a float subclass); the kernels' gives plain floats.
+        assert type(info[key]) is (float if isinstance(ref, float) else type(ref)), f"{where}: {key}"
+        if isinstance(ref, np.ndarray):
+            assert np.array_equal(info[key], ref, equal_nan=True), f"{where}: {key}"
+        else:
+            assert info[key] == ref or (isinstance(ref, float) and math.isnan(ref)), f"{where}: {key}"
+
+
+def test_a_task_with_its_own_reward_terms_is_batched_through_its_methods():
+    """A task the kernels do not know, with one more reward term: the batch still follows gym.make."""
+    class Posture(TASKS["Walk"]):
+        def reward_terms(self, outcome):
+            terms = super().reward_terms(outcome)
+            terms["posture"] = -0.1 * np.abs(outcome.dx)
+            return terms
+
+    num_envs, kwargs = 5, {"max_episode_steps": 60}
+    ours = gym.make_vec("biped_envs/CompassGaitWalk-v0", num_envs=num_envs, task=Posture(), **kwargs)
+    reference = SyncVectorEnv([lambda: gym.make("biped_envs/CompassGaitWalk-v0", task=Posture(), **kwargs)
+                               for _ in range(num_envs)], autoreset_mode=AutoresetMode.SAME_STEP)
+    ours.reset(seed=7)
+    reference.reset(seed=7)
+    rng = np.random.default_rng(0)
+    for t in range(130):
+        actions = _actions(rng, num_envs, 1.0)
+        step, ref_step = ours.step(actions), reference.step(actions)
+        assert np.max(np.abs(step[1] - ref_step[1])) <= AGREEMENT_TOL, f"reward at step {t}"
+        _assert_infos_agree(step[4], ref_step[4], f"step {t}")
+    assert "reward_posture" in step[4]
 
 
 def test_a_large_batch_runs_in_chunks_on_threads_with_the_serial_loop_results():

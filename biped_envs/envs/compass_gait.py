@@ -16,11 +16,10 @@ from gymnasium import spaces
 
 from biped_envs.envs.rendering import WalkerRenderer
 from biped_envs.models import walker as wk
+from biped_envs.models import batch as bt
 from biped_envs.models.batch import HIP_VX, HIP_X, N_OBS, N_READOUT, ZMP, ZMP_IN_SUPPORT, walker_readout
 from biped_envs.models.compass_gait import (
     BETA,
-    DTH_ST,
-    DTH_SW,
     N_INPUT,
     TH_ST,
     TH_SW,
@@ -36,32 +35,36 @@ from biped_envs.tasks import EpisodeSummary, Start, StepOutcome, Task, make_task
 # a single shorter substep.
 MAX_SUBSTEP = 0.01
 PHASE_NAMES = ("single", "double", "double", "single")
-GAIT_STATE = [TH_ST, TH_SW, DTH_ST, DTH_SW]
 # Object arrays, so that indexing with a walker's code gives its string and with a batch of codes an array of them.
 _PHASE_NAMES = np.array(PHASE_NAMES, dtype=object)
 _FALL_REASONS = np.array(wk.FALL_REASONS, dtype=object)
 
 
+def start_arrays(start: Start) -> tuple[np.ndarray, np.ndarray, bool]:
+    """A task's ``Start`` of one env or a batch as the arguments of ``batch.start_walker_row`` for each env:
+    ``(gait (m, 4), half_angle (m,), from_gait)``, one row per env (``m`` = 1 for one env)."""
+    if start.gait_state is not None:
+        gait = np.ascontiguousarray(np.asarray(start.gait_state, dtype=np.float64).reshape(-1, 4))
+        return gait, np.zeros(gait.shape[0]), True
+    half_angle = np.ascontiguousarray(np.asarray(start.rest_half_angle, dtype=np.float64).reshape(-1))
+    return np.zeros((half_angle.shape[0], 4)), half_angle, False
+
+
 def initial_walker_state(start: Start) -> np.ndarray:
-    """The walker array (``(N_WALKER,)``, or ``(n, N_WALKER)`` for a batch ``Start``) an episode begins from.
+    """The walker array (``(N_WALKER,)``, or ``(n, N_WALKER)`` for a batch ``Start``) an episode begins from
+    (``batch.start_walker_row``).
 
     A gait state with zero rates and θ_sw = −θ_st is standing still on both feet.
     """
+    gait, half_angle, from_gait = start_arrays(start)
+    state = np.empty((gait.shape[0], wk.N_WALKER))
+    for k in range(gait.shape[0]):
+        bt.start_walker_row(state[k], gait[k], half_angle[k], from_gait)
     if start.gait_state is not None:
-        gait = np.asarray(start.gait_state, dtype=np.float64)
-        state = np.zeros(gait.shape[:-1] + (wk.N_WALKER,))
-        state[..., GAIT_STATE] = gait
-        at_rest = (gait[..., 2] == 0.0) & (gait[..., 3] == 0.0) & (gait[..., 1] == -gait[..., 0])
-        state[..., wk.MODE] = np.where(at_rest, wk.REST, wk.SINGLE)
+        single = np.ndim(start.gait_state) == 1
     else:
-        half_angle = np.asarray(start.rest_half_angle, dtype=np.float64)
-        state = np.zeros(half_angle.shape + (wk.N_WALKER,))
-        state[..., TH_ST] = -half_angle
-        state[..., TH_SW] = half_angle
-        state[..., wk.MODE] = wk.REST
-    # Before the first heel strike the "last post-impact state" is the start.
-    state[..., wk.POST_IMPACT:wk.POST_IMPACT + 4] = state[..., GAIT_STATE]
-    return state
+        single = np.ndim(start.rest_half_angle) == 0
+    return state[0] if single else state
 
 
 def _columns(array: np.ndarray):
@@ -127,6 +130,36 @@ def walker_info(task: Task, params: CompassGaitParams, state: np.ndarray, readou
     summary = EpisodeSummary(fallen=info["fallen"], steps_taken=info["steps_taken"], at_rest=mode == wk.REST,
                              distance=distance, duration=duration)
     info["is_success"] = task.is_success(summary)
+    return info
+
+
+def info_from_outputs(outputs, term_names, names=None) -> dict[str, Any]:
+    """The ``info`` of ``walker_info`` from the output tables of ``batch.env_outputs_row`` (``batch.new_outputs``):
+    1-D for one env (plain Python values), 2-D for a batch (arrays over its envs, views of the tables). With
+    ``term_names`` (``task.kernel_term_names()``) it carries the reward terms, else not (at a reset). ``names``:
+    the ``phase`` and ``fall_reason`` entries if already made (a batch's object arrays cost more than the rest)."""
+    F, B, I, P = outputs
+    f, b, i = (F.tolist(), B.tolist(), I.tolist()) if F.ndim == 1 else (F, B, I)
+    phase, fall_reason = names or (_PHASE_NAMES[i[bt.I_MODE]], _FALL_REASONS[i[bt.I_FALL_REASON]])
+    info = {
+        "x_position": f[bt.F_X_POSITION],
+        "x_velocity": f[bt.F_X_VELOCITY],
+        "distance": f[bt.F_DISTANCE],
+        "steps_taken": i[bt.I_STEPS],
+        "heel_strike": b[bt.B_HEEL_STRIKE],
+        "post_impact_state": P,
+        "phase": phase,
+        "zmp": f[bt.F_ZMP],
+        "zmp_in_support": b[bt.B_ZMP_IN_SUPPORT],
+        "slip": b[bt.B_SLIP],
+        "fallen": b[bt.B_FALLEN],
+        "fall_reason": fall_reason,
+        "positive_work": f[bt.F_POSITIVE_WORK],
+        "cot": f[bt.F_COT],
+    }
+    for k, name in enumerate(term_names):
+        info["reward_" + name] = f[bt.F_TERMS + k]
+    info["is_success"] = b[bt.B_SUCCESS]
     return info
 
 
@@ -253,6 +286,9 @@ class CompassGaitEnv(gym.Env):
         self._start_x = self._readout[HIP_X]
         if self.render_mode == "human":
             self.render()
+        coefficients = self.task.kernel_coefficients()
+        if coefficients is not None:
+            return self._observation(), self._kernel_outputs(coefficients, self._u[:3], 0.0, 0.0, False)[1]
         return self._observation(), self._info({})
 
     def step(self, action):
@@ -269,6 +305,12 @@ class CompassGaitEnv(gym.Env):
             wk.come_to_rest(s)
         self._time += self.dt
         walker_readout(s, u, self._p, self._readout)
+        coefficients = self.task.kernel_coefficients()
+        if coefficients is not None:  # the built-in tasks: the batched env's function
+            reward, info = self._kernel_outputs(coefficients, action, x_before, work_before, True)
+            if self.render_mode == "human":
+                self.render()
+            return self._observation(), reward, info["fallen"], False, info
         fallen = s[wk.MODE] == wk.FALLEN
         outcome = StepOutcome(dx=self._readout[HIP_X] - x_before, dt=self.dt, positive_work=s[WORK] - work_before,
                               action=action, fallen=fallen)
@@ -330,6 +372,14 @@ class CompassGaitEnv(gym.Env):
 
     def _observation(self) -> np.ndarray:
         return self._readout[:N_OBS].copy()
+
+    def _kernel_outputs(self, coefficients, action, x_before, work_before, stepped: bool):
+        """(reward, info) of the step just made (``stepped``) or of the reset, from ``batch.env_outputs_row``."""
+        outputs = bt.new_outputs(None)
+        bt.env_outputs_row(self._state, self._readout, action, x_before, work_before, self._time, self._start_x,
+                           stepped, coefficients, self._p, self.dt, *outputs)
+        names = self.task.kernel_term_names() if stepped else ()
+        return float(outputs[0][bt.F_REWARD]), info_from_outputs(outputs, names)
 
     def _info(self, terms: dict[str, float]) -> dict[str, Any]:
         info = walker_info(self.task, self.params, self._state, self._readout, self._start_x, self._time, terms)

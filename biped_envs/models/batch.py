@@ -15,6 +15,12 @@ core. Chunks taken from a queue go to whichever thread is free.
 The readout is what an env reports about a walker after a step, computed by the kernels so that both envs read the
 same numbers: the observation (``N_OBS`` columns, the layout of ``CompassGaitEnv``'s observation space), the hip's
 position and velocity along the ground, and the centre of pressure (``walker.contact_summary``).
+
+An env step (``step_envs``) goes further, in the same pass over the rows: the inputs from the actions, the step, the
+readout, then the task's reward terms (``rewards.kernel_reward_terms``), the episode end and every number of the
+``info`` contract (``env_outputs_row``), into output tables (``new_outputs``) with one row per quantity and one
+column per env, so that each ``info`` entry of a batch is a contiguous array. The single env calls
+``env_outputs_row`` on its one walker: both envs compute their rewards and infos with the same function.
 """
 
 from __future__ import annotations
@@ -30,8 +36,21 @@ from numba import config, njit
 
 from biped_envs.models import walker as wk
 from biped_envs.models.integrator import new_workspace
-from biped_envs.models.compass_gait import BETA, DBETA, DTH_ST, DTH_SW, TH_ST, TH_SW
+from biped_envs.models.compass_gait import (
+    BETA,
+    DBETA,
+    DTH_ST,
+    DTH_SW,
+    TH_ST,
+    TH_SW,
+    U_HIP,
+    U_PUSH_X,
+    U_STANCE_ANKLE,
+    U_TRAILING_ANKLE,
+    WORK,
+)
 from biped_envs.models.params import LEG_LENGTH
+from biped_envs.models.rewards import K_WEIGHT_LENGTH, kernel_is_success, kernel_reward_terms
 
 # Columns of the readout: the observation first.
 N_OBS = 8
@@ -68,6 +87,114 @@ def walker_readout_ws(s, u, p, out, ws):
     out[ZMP_IN_SUPPORT] = 1.0 if inside else 0.0
 
 
+# Rows of the output tables (``new_outputs``): floats ``F``, booleans ``B``, integers ``I``; and ``P``, the
+# post-impact states (n × 4).
+F_REWARD = 0
+F_X_POSITION = 1
+F_X_VELOCITY = 2
+F_DISTANCE = 3
+F_ZMP = 4
+F_POSITIVE_WORK = 5
+F_COT = 6
+F_TERMS = 7  # the last rows: the task's reward terms (rewards.kernel_reward_terms), 0 where an env was just reset
+N_TERMS = 4  # those of the kernels; a task they do not know has its own number (vector env, generic path)
+B_TERMINATED = 0
+B_HEEL_STRIKE = 1
+B_ZMP_IN_SUPPORT = 2
+B_SLIP = 3
+B_FALLEN = 4
+B_SUCCESS = 5
+N_B = 6
+I_STEPS = 0
+I_MODE = 1
+I_FALL_REASON = 2
+N_I = 3
+
+
+def new_outputs(n: int | None, fill=np.empty, n_terms: int = N_TERMS):
+    """Output tables ``(F, B, I, P)`` for ``n`` envs (columns), made by ``fill`` (``np.empty`` or ``np.zeros``),
+    with ``n_terms`` reward terms; a 1-D set (one env) for ``n`` None."""
+    shape = () if n is None else (n,)
+    return (fill((F_TERMS + n_terms, *shape)), fill((N_B, *shape), dtype=np.bool_),
+            fill((N_I, *shape), dtype=np.int64), fill((*shape, 4)))
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def env_outputs_row(s, r, a, x_before, work_before, duration, start_x, with_terms, c, p, dt, f, b, i, post_impact):
+    """What an env returns and reports after its walker ``s`` (readout ``r``) made a control step under the
+    clipped action ``a``: into ``f``, ``b``, ``i`` (one column of the output tables) and ``post_impact`` (4).
+
+    ``x_before`` and ``work_before``: the hip position and the work before the step; ``duration``: the episode time
+    after it; ``start_x``: the hip position at reset; ``c``: ``task.kernel_coefficients()``. Without ``with_terms``
+    (an env just reset) the reward terms are 0 and the reward and ``terminated`` are left as they are. The same
+    operations as ``compass_gait.walker_info`` and the task's methods, in the same order.
+    """
+    mode = s[wk.MODE]
+    fallen = mode == wk.FALLEN
+    if with_terms:
+        progress, alive, energy, ctrl = kernel_reward_terms(c, r[HIP_X] - x_before, dt, s[WORK] - work_before,
+                                                            a[0], a[1], a[2], fallen)
+        f[F_REWARD] = 0.0 + progress + alive + energy + ctrl  # sum() of the terms, from 0
+        b[B_TERMINATED] = fallen
+    else:
+        progress = alive = energy = ctrl = 0.0
+    f[F_TERMS] = progress
+    f[F_TERMS + 1] = alive
+    f[F_TERMS + 2] = energy
+    f[F_TERMS + 3] = ctrl
+    distance = r[HIP_X] - start_x
+    work = s[WORK]
+    f[F_X_POSITION] = r[HIP_X]
+    f[F_X_VELOCITY] = r[HIP_VX]
+    f[F_DISTANCE] = distance
+    f[F_ZMP] = r[ZMP]
+    f[F_POSITIVE_WORK] = work
+    f[F_COT] = _cost_of_transport(work, distance, c[K_WEIGHT_LENGTH] / p[LEG_LENGTH])
+    b[B_HEEL_STRIKE] = s[wk.HEEL_STRUCK] != 0.0
+    b[B_ZMP_IN_SUPPORT] = r[ZMP_IN_SUPPORT] != 0.0
+    b[B_SLIP] = s[wk.SLIPPED] != 0.0
+    b[B_FALLEN] = fallen
+    b[B_SUCCESS] = kernel_is_success(c, fallen, s[wk.STEPS], mode == wk.REST, distance, duration)
+    i[I_STEPS] = int(s[wk.STEPS])
+    i[I_MODE] = int(mode)
+    i[I_FALL_REASON] = int(s[wk.FALL_REASON])
+    for k in range(4):
+        post_impact[k] = s[wk.POST_IMPACT + k]
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def start_walker_row(s, gait, half_angle, from_gait):
+    """Fill the walker array ``s`` with the start of an episode: the post-impact ``gait`` state ``(θ_st, θ_sw,
+    θ̇_st, θ̇_sw)`` if ``from_gait`` (single support, or standing at rest on both feet when both rates are zero and
+    θ_sw = −θ_st), else standing at rest with each leg ``half_angle`` from the normal."""
+    for k in range(s.shape[0]):
+        s[k] = 0.0
+    if from_gait:
+        s[TH_ST] = gait[0]
+        s[TH_SW] = gait[1]
+        s[DTH_ST] = gait[2]
+        s[DTH_SW] = gait[3]
+        at_rest = gait[2] == 0.0 and gait[3] == 0.0 and gait[1] == -gait[0]
+        s[wk.MODE] = wk.REST if at_rest else wk.SINGLE
+    else:
+        s[TH_ST] = -half_angle
+        s[TH_SW] = half_angle
+        s[wk.MODE] = wk.REST
+    # Before the first heel strike the "last post-impact state" is the start.
+    s[wk.POST_IMPACT] = s[TH_ST]
+    s[wk.POST_IMPACT + 1] = s[TH_SW]
+    s[wk.POST_IMPACT + 2] = s[DTH_ST]
+    s[wk.POST_IMPACT + 3] = s[DTH_SW]
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _cost_of_transport(work, distance, weight):
+    """``compass_gait.cost_of_transport`` of one env."""
+    if distance > 0.0:
+        return work / (weight * distance)
+    return 0.0 if work == 0.0 else math.inf
+
+
 # Below this many rows a batch runs on the calling thread: handing chunks to the pool costs more than the rows.
 PARALLEL_MIN_ROWS = 256
 CHUNKS_PER_THREAD = 4
@@ -93,18 +220,51 @@ def step_walkers(S, U, p, dt, max_substep, R=None):
         _in_chunks(_step_read_rows, (S, U, R), (p, dt, max_substep))
 
 
+def step_envs(S, U, R, O, A, push, torque_scale, before, time, start_x, out, c, p, dt, max_substep):
+    """One env step of every row, in one pass: the inputs ``U`` from the clipped actions ``A`` (n × 3) times
+    ``torque_scale`` and the hip pushes ``push`` (n), ``walker_step`` of ``S``, its readout into ``R`` and its
+    observation into ``O`` (n × ``N_OBS``), and the outputs (``env_outputs_row``) into the tables ``out``
+    (``new_outputs``); the hip position and the work before the step go to ``before`` (n × 2). ``time``: each
+    env's episode time after the step; ``c``: ``task.kernel_coefficients()``."""
+    F, B, I, P = out
+    _over_ranges(_step_env_rows, S.shape[0],
+                 (S, U, R, O, A, push, torque_scale, before, time, start_x, F, B, I, P, c, p, dt, max_substep))
+
+
+def start_envs(rows, gait, half_angle, from_gait, S, U, R, O, time, start_x, p):
+    """Start new episodes in the envs ``rows`` (indices): walker ``S`` from ``start_walker_row`` (``gait``
+    ``(m, 4)`` or ``half_angle`` ``(m,)``, one per row), inputs ``U`` and episode time zero, the readout ``R``,
+    the observation ``O`` and the hip's start position ``start_x``."""
+    _start_rows(np.asarray(rows, dtype=np.intp), gait, half_angle, from_gait, S, U, R, O, time, start_x, p)
+
+
+def env_outputs(rows, with_terms, S, R, A, before, time, start_x, out, c, p, dt):
+    """``env_outputs_row`` of the envs ``rows`` (indices) into their columns of ``out``, after a step
+    (``with_terms``, ``A`` and ``before`` as ``step_envs`` left them) or a reset."""
+    F, B, I, P = out
+    _outputs_at(np.asarray(rows, dtype=np.intp), with_terms, S, R, A, before, time, start_x, F, B, I, P, c, p, dt)
+
+
 def read_walkers(S, U, p, R):
     """``walker_readout`` of every row of ``S`` into the same row of ``R`` (``n × N_READOUT``)."""
     _in_chunks(_read_rows, (S, U, R), (p,))
 
 
 def _in_chunks(kernel, rows: tuple[np.ndarray, ...], shared: tuple) -> None:
-    """``kernel(*rows, *shared)`` over chunks of the rows, on the pool's threads and the calling thread when the
-    batch is large: each takes the next chunk when it is free, so the caller works instead of waiting."""
+    """``kernel(*rows, *shared)`` over chunks of the rows (``_over_ranges``)."""
+    def on_range(lo, hi, *_):
+        kernel(*(array[lo:hi] for array in rows), *shared)
+
+    _over_ranges(on_range, rows[0].shape[0], ())
+
+
+def _over_ranges(kernel, n: int, args: tuple) -> None:
+    """``kernel(lo, hi, *args)`` over ranges of the ``n`` rows, on the pool's threads and the calling thread when
+    the batch is large: each takes the next range when it is free, so the caller works instead of waiting."""
     global _pool
-    n, threads = rows[0].shape[0], config.NUMBA_NUM_THREADS
+    threads = config.NUMBA_NUM_THREADS
     if n < PARALLEL_MIN_ROWS or threads == 1:
-        kernel(*rows, *shared)
+        kernel(0, n, *args)
         return
     if _pool is None:
         _pool = ThreadPoolExecutor(threads - 1, thread_name_prefix="biped_envs-batch")
@@ -118,8 +278,7 @@ def _in_chunks(kernel, rows: tuple[np.ndarray, ...], shared: tuple) -> None:
                 chunk = next(chunks, None)
             if chunk is None:
                 return
-            lo, hi = chunk
-            kernel(*(array[lo:hi] for array in rows), *shared)
+            kernel(*chunk, *args)
 
     helpers = [_pool.submit(work) for _ in range(threads - 1)]
     work()
@@ -159,3 +318,69 @@ def _read_rows(S, U, R, p):
 def _read_rows_ws(S, U, R, p, ws):
     for i in range(S.shape[0]):
         walker_readout_ws(S[i], U[i], p, R[i], ws)
+
+
+@njit(nogil=True, cache=True)
+def _step_env_rows(lo, hi, S, U, R, O, A, push, scale, before, time, start_x, F, B, I, P, c, p, dt, max_substep):
+    _step_env_rows_ws(lo, hi, S, U, R, O, A, push, scale, before, time, start_x, F, B, I, P, c, p, dt, max_substep,
+                      new_workspace())
+
+
+@njit(nogil=True, cache=True, _nrt=False)
+def _step_env_rows_ws(lo, hi, S, U, R, O, A, push, scale, before, time, start_x, F, B, I, P, c, p, dt, max_substep,
+                      ws):
+    for j in range(lo, hi):
+        s, u, r, a = S[j], U[j], R[j], A[j]
+        u[U_HIP] = a[0] * scale[0]
+        u[U_STANCE_ANKLE] = a[1] * scale[1]
+        u[U_TRAILING_ANKLE] = a[2] * scale[2]
+        u[U_PUSH_X] = push[j]
+        before[j, 0] = r[HIP_X]
+        before[j, 1] = s[WORK]
+        wk.walker_step_ws(s, u, p, dt, max_substep, ws)
+        walker_readout_ws(s, u, p, r, ws)
+        for k in range(N_OBS):
+            O[j, k] = r[k]
+        env_outputs_row(s, r, a, before[j, 0], before[j, 1], time[j], start_x[j], True, c, p, dt, F[:, j], B[:, j],
+                        I[:, j], P[j])
+
+
+@njit(nogil=True, cache=True, _nrt=False)
+def _outputs_at(rows, with_terms, S, R, A, before, time, start_x, F, B, I, P, c, p, dt):
+    for j in rows:
+        env_outputs_row(S[j], R[j], A[j], before[j, 0], before[j, 1], time[j], start_x[j], with_terms, c, p, dt,
+                        F[:, j], B[:, j], I[:, j], P[j])
+
+
+@njit(nogil=True, cache=True)
+def _start_rows(rows, gait, half_angle, from_gait, S, U, R, O, time, start_x, p):
+    _start_rows_ws(rows, gait, half_angle, from_gait, S, U, R, O, time, start_x, p, new_workspace())
+
+
+@njit(nogil=True, cache=True, _nrt=False)
+def _start_rows_ws(rows, gait, half_angle, from_gait, S, U, R, O, time, start_x, p, ws):
+    for k in range(rows.shape[0]):
+        j = rows[k]
+        start_walker_row(S[j], gait[k], half_angle[k], from_gait)
+        for m in range(U.shape[1]):
+            U[j, m] = 0.0
+        time[j] = 0.0
+        walker_readout_ws(S[j], U[j], p, R[j], ws)
+        start_x[j] = R[j, HIP_X]
+        for m in range(N_OBS):
+            O[j, m] = R[j, m]
+
+
+@njit(nogil=True, cache=True, _nrt=False)
+def clip_actions(actions, out):
+    """``actions`` (n × 3, any float type) clipped to [-1, 1] into ``out`` (float64); False, and ``out``
+    unfinished, if one is not finite."""
+    for j in range(actions.shape[0]):
+        for k in range(3):
+            if not math.isfinite(actions[j, k]):
+                return False
+    for j in range(actions.shape[0]):
+        for k in range(3):
+            a = np.float64(actions[j, k])
+            out[j, k] = -1.0 if a < -1.0 else (1.0 if a > 1.0 else a)
+    return True
