@@ -14,6 +14,7 @@ the physics batched as above, then the task's methods and ``walker_info`` on arr
 
 from __future__ import annotations
 
+import sys
 from typing import Any
 
 import numpy as np
@@ -124,6 +125,9 @@ class CompassGaitVectorEnv(VectorEnv):
         self._everywhere = np.ones(n, dtype=bool)
         self._generic_terms: tuple[str, ...] = ()
         self._rngs: list[np.random.Generator | None] = [None] * n
+        # The arrays a step returns (observations and output tables) and the terminal copies for final_info.
+        self._step_arrays = _Recycled(lambda: (np.empty((n, N_OBS)), *bt.new_outputs(n)))
+        self._final_arrays = _Recycled(lambda: bt.new_outputs(n))
         self._has_reset = False
 
     # --- Gymnasium API ----------------------------------------------------------------------------------------
@@ -162,10 +166,10 @@ class CompassGaitVectorEnv(VectorEnv):
         push = task.push_force(self._time, self._rngs)  # at the time the step starts
         self._time += self.dt
         self._elapsed_steps += 1
-        observations = np.empty((self.num_envs, N_OBS))
         coefficients = task.kernel_coefficients()
+        observations, *outputs = self._step_arrays.take()
+        outputs = tuple(outputs)
         if coefficients is not None:  # physics, readout, reward and info in one pass over the rows
-            outputs = bt.new_outputs(self.num_envs)
             bt.step_envs(states, self._inputs, self._readouts, observations, actions, push, self._torque_scale,
                          self._before, self._time, self._start_x, outputs, coefficients, self._p, self.dt,
                          MAX_SUBSTEP)
@@ -259,8 +263,12 @@ class CompassGaitVectorEnv(VectorEnv):
             final_obs[i] = observations[i].copy()
         info = info_from_outputs(outputs, terms)  # views of the tables, which the reset rows overwrite
         # One copy per table, not one per entry: the terminal info of every env, valid where ended_mask is True.
-        final_info = _masked(info_from_outputs(tuple(table.copy() for table in outputs), terms,
-                                               (info["phase"].copy(), info["fall_reason"].copy())), ended_mask)
+        terminal = self._final_arrays.take() if outputs[0].shape[0] == bt.F_TERMS + bt.N_TERMS else \
+            tuple(np.empty_like(table) for table in outputs)
+        for table, copy in zip(outputs, terminal):
+            np.copyto(copy, table)
+        final_info = _masked(info_from_outputs(terminal, terms, (info["phase"].copy(), info["fall_reason"].copy())),
+                             ended_mask)
         self._reset_envs(ended, self._template._init_state, observations)
         self._outputs(ended, False, outputs, self._actions)  # reward terms 0 there
         codes = outputs[2][:, ended]
@@ -337,6 +345,43 @@ _GENERIC_FLOATS = {"x_position": bt.F_X_POSITION, "x_velocity": bt.F_X_VELOCITY,
                    "zmp": bt.F_ZMP, "positive_work": bt.F_POSITIVE_WORK, "cot": bt.F_COT}
 _GENERIC_BOOLS = {"heel_strike": bt.B_HEEL_STRIKE, "zmp_in_support": bt.B_ZMP_IN_SUPPORT, "slip": bt.B_SLIP,
                   "fallen": bt.B_FALLEN, "is_success": bt.B_SUCCESS}
+
+
+class _Recycled:
+    """A few sets of arrays for what a step returns, each set handed out again once nothing but this holds any of
+    its arrays (nor a view of one): the caller has dropped that step's results.
+
+    Fresh arrays of a step's size (hundreds of KiB) come from pages the allocator has just handed back to the
+    system, and the first touch of each page is a fault: at 4096 envs 40-240 faults per step, 0.1-0.4 ms of system
+    time (bench.micro, load ~3.6). A set still referenced (observations or infos kept, as a rollout may keep them)
+    is never written again; a new one is made.
+    """
+
+    KEEP = 3  # sets: the one the caller holds, the one it is dropping, one spare
+
+    def __init__(self, make) -> None:
+        self._make = make
+        self._sets: list[tuple[np.ndarray, ...]] = []
+
+    def take(self) -> tuple[np.ndarray, ...]:
+        for arrays in self._sets:
+            if _most_references(arrays) <= _UNREFERENCED:
+                return arrays
+        arrays = self._make()
+        if len(self._sets) < self.KEEP:
+            self._sets.append(arrays)
+        else:
+            self._sets[len(self._sets) - 1] = arrays
+        return arrays
+
+
+def _most_references(arrays: tuple[np.ndarray, ...]) -> int:
+    """The largest ``sys.getrefcount`` among ``arrays`` (their tuple's reference included)."""
+    return max(sys.getrefcount(array) for array in arrays)
+
+
+# What _most_references reports for arrays that only their tuple holds (the count varies across Python versions).
+_UNREFERENCED = _most_references((np.empty(1), np.empty(1)))
 
 
 def _masked(info: dict[str, Any], present: np.ndarray) -> dict[str, Any]:

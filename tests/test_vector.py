@@ -1,5 +1,6 @@
 """The batched analytic walkers (biped_envs.vector) and their stable-baselines3 adapter (agents.vec_env)."""
 
+import copy
 import math
 import multiprocessing
 
@@ -202,6 +203,29 @@ def test_a_task_with_its_own_reward_terms_is_batched_through_its_methods():
         assert np.max(np.abs(step[1] - ref_step[1])) <= AGREEMENT_TOL, f"reward at step {t}"
         _assert_infos_agree(step[4], ref_step[4], f"step {t}")
     assert "reward_posture" in step[4]
+
+
+def test_results_the_caller_keeps_are_never_overwritten_by_later_steps():
+    """The env hands a step's arrays out again only once nothing holds them (vector._Recycled)."""
+    num_envs = 8
+    envs = gym.make_vec("biped_envs/CompassGaitWalk-v0", num_envs=num_envs, max_episode_steps=5)
+    envs.reset(seed=0)
+    rng = np.random.default_rng(0)
+    kept, kept_views = [], []
+    for t in range(20):
+        step = envs.step(_actions(rng, num_envs, 1.0))
+        if t % 4 == 0:  # the whole result, and a lone view of one table
+            kept.append((step, copy.deepcopy(step)))
+        if t % 4 == 1:
+            kept_views.append((step[4]["zmp"], step[4]["zmp"].copy()))
+        del step
+    assert any("final_info" in held[4] for held, _ in kept)
+    for held, reference in kept:
+        for mine, ref in zip(held[:4], reference[:4]):
+            assert np.array_equal(mine, ref)
+        _assert_infos_identical(held[4], reference[4], "kept")
+    for view, reference in kept_views:
+        assert np.array_equal(view, reference)
 
 
 def test_a_large_batch_runs_in_chunks_on_threads_with_the_serial_loop_results():
