@@ -35,7 +35,7 @@ from biped_envs.models import batch as bt
 from biped_envs.models import walker as wk
 from biped_envs.models.batch import HIP_X, N_OBS, N_READOUT, step_walkers, walker_readout
 from biped_envs.models.compass_gait import N_INPUT, U_HIP, U_PUSH_X, U_TRAILING_ANKLE, WORK
-from biped_envs.tasks import Start, StepOutcome, validated_gait_state
+from biped_envs.tasks import Start, StepOutcome, Task, validated_gait_state
 
 
 class CompassGaitVectorEnv(VectorEnv):
@@ -128,6 +128,7 @@ class CompassGaitVectorEnv(VectorEnv):
         # The arrays a step returns (observations and output tables) and the terminal copies for final_info.
         self._step_arrays = _Recycled(lambda: (np.empty((n, N_OBS)), *bt.new_outputs(n)))
         self._final_arrays = _Recycled(lambda: bt.new_outputs(n))
+        self._labels, self._final_labels = _InfoLabels(), _InfoLabels()
         self._has_reset = False
 
     # --- Gymnasium API ----------------------------------------------------------------------------------------
@@ -176,8 +177,10 @@ class CompassGaitVectorEnv(VectorEnv):
         else:
             outputs = self._step_generic(actions, push, observations)
         # A walker the task stops at its heel strike is read, and reports, again.
-        struck = np.flatnonzero(outputs[1][bt.B_HEEL_STRIKE] & (outputs[2][bt.I_MODE] == wk.SINGLE))
-        if struck.size:
+        # (Task's own stop_at_heel_strike draws nothing and stops nothing: Passive, Walk and Start skip this.)
+        stops = type(task).stop_at_heel_strike is not Task.stop_at_heel_strike
+        struck = np.flatnonzero(outputs[1][bt.B_HEEL_STRIKE] & (outputs[2][bt.I_MODE] == wk.SINGLE)) if stops else ()
+        if len(struck):
             stopped = struck[task.stop_at_heel_strike([self._rngs[i] for i in struck])]
             for i in stopped:
                 wk.come_to_rest(states[i])
@@ -190,8 +193,8 @@ class CompassGaitVectorEnv(VectorEnv):
                      else np.zeros(self.num_envs, dtype=bool))
         ended = np.flatnonzero(terminated | truncated)
         if not ended.size:
-            return observations, rewards, terminated, truncated, _masked(info_from_outputs(outputs, self._terms),
-                                                                         self._everywhere)
+            info = info_from_outputs(outputs, self._terms, self._labels.of(outputs))
+            return observations, rewards, terminated, truncated, _masked(info, self._everywhere)
         return observations, rewards, terminated, truncated, self._autoreset(ended, observations, outputs)
 
     def render(self):
@@ -261,19 +264,14 @@ class CompassGaitVectorEnv(VectorEnv):
         final_obs = np.empty(n, dtype=object)  # None everywhere
         for i in ended:
             final_obs[i] = observations[i].copy()
-        info = info_from_outputs(outputs, terms)  # views of the tables, which the reset rows overwrite
-        # One copy per table, not one per entry: the terminal info of every env, valid where ended_mask is True.
         terminal = self._final_arrays.take() if outputs[0].shape[0] == bt.F_TERMS + bt.N_TERMS else \
             tuple(np.empty_like(table) for table in outputs)
-        for table, copy in zip(outputs, terminal):
+        for table, copy in zip(outputs, terminal):  # one copy per table, not one per info entry
             np.copyto(copy, table)
-        final_info = _masked(info_from_outputs(terminal, terms, (info["phase"].copy(), info["fall_reason"].copy())),
-                             ended_mask)
+        final_info = _masked(info_from_outputs(terminal, terms, self._final_labels.of(terminal)), ended_mask)
         self._reset_envs(ended, self._template._init_state, observations)
         self._outputs(ended, False, outputs, self._actions)  # reward terms 0 there
-        codes = outputs[2][:, ended]
-        info["phase"][ended] = _PHASE_NAMES[codes[bt.I_MODE]]
-        info["fall_reason"][ended] = _FALL_REASONS[codes[bt.I_FALL_REASON]]
+        info = info_from_outputs(outputs, terms, self._labels.of(outputs))
         infos = _masked(info, self._everywhere)
         for name in terms:  # the reset info has no reward terms
             if ended.size < n:
@@ -373,6 +371,41 @@ class _Recycled:
         else:
             self._sets[len(self._sets) - 1] = arrays
         return arrays
+
+
+class _Labels:
+    """``names[codes]``, an object array of strings, built by updating a recycled array (``_Recycled``'s rule) where
+    its codes differ: making a 4096-entry object array costs ~30 us (a reference count per entry), and from one step
+    to the next only the few envs that change phase, fall or reset change label."""
+
+    def __init__(self, names: np.ndarray) -> None:
+        self._names = names
+        self._sets: list[tuple[np.ndarray]] = []  # 1-tuples, as _most_references counts them
+        self._codes: list[np.ndarray] = []  # the codes each array was last built from
+
+    def of(self, codes: np.ndarray) -> np.ndarray:
+        for k, arrays in enumerate(self._sets):
+            if _most_references(arrays) <= _UNREFERENCED and self._codes[k].shape == codes.shape:
+                changed = np.flatnonzero(codes != self._codes[k])
+                arrays[0][changed] = self._names[codes[changed]]
+                self._codes[k][changed] = codes[changed]
+                return arrays[0]
+        labels = self._names[codes]
+        if len(self._sets) < _Recycled.KEEP:
+            self._sets.append((labels,))
+            self._codes.append(codes.copy())
+        return labels
+
+
+class _InfoLabels:
+    """The ``phase`` and ``fall_reason`` entries of an info from its output tables, by ``_Labels``."""
+
+    def __init__(self) -> None:
+        self._phase, self._fall_reason = _Labels(_PHASE_NAMES), _Labels(_FALL_REASONS)
+
+    def of(self, outputs) -> tuple[np.ndarray, np.ndarray]:
+        codes = outputs[2]
+        return self._phase.of(codes[bt.I_MODE]), self._fall_reason.of(codes[bt.I_FALL_REASON])
 
 
 def _most_references(arrays: tuple[np.ndarray, ...]) -> int:
