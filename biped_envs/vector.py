@@ -148,12 +148,14 @@ class CompassGaitVectorEnv(VectorEnv):
             if seeds[i] is not None or self._rngs[i] is None:
                 self._rngs[i], _ = seeding.np_random(seeds[i])
         self._reset_envs(envs, self._template._init_state if init_state is None else init_state)
-        # The envs not reset report nothing (zeros under a False mask), as SyncVectorEnv's do.
+        # The envs not reset report nothing (zeros, None labels, under a False mask), as SyncVectorEnv's do.
         outputs = bt.new_outputs(n, np.zeros)
         self._outputs(envs, False, outputs, self._actions)
         present = np.zeros(n, dtype=bool)
         present[envs] = True
-        return self._readouts[:, :N_OBS].copy(), _masked(info_from_outputs(outputs, ()), present)
+        info = info_from_outputs(outputs, ())
+        info["phase"][~present] = info["fall_reason"][~present] = None
+        return self._readouts[:, :N_OBS].copy(), _masked(info, present)
 
     def step(self, actions):
         if not self._has_reset:
