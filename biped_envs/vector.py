@@ -181,7 +181,8 @@ class CompassGaitVectorEnv(VectorEnv):
         # A walker the task stops at its heel strike is read, and reports, again.
         # (Task's own stop_at_heel_strike draws nothing and stops nothing: Passive, Walk and Start skip this.)
         stops = type(task).stop_at_heel_strike is not Task.stop_at_heel_strike
-        struck = np.flatnonzero(outputs[1][bt.B_HEEL_STRIKE] & (outputs[2][bt.I_MODE] == wk.SINGLE)) if stops else ()
+        F, B, I, _ = bt.columns(outputs)
+        struck = np.flatnonzero(B[bt.B_HEEL_STRIKE] & (I[bt.I_MODE] == wk.SINGLE)) if stops else ()
         if len(struck):
             stopped = struck[task.stop_at_heel_strike([self._rngs[i] for i in struck])]
             for i in stopped:
@@ -190,7 +191,7 @@ class CompassGaitVectorEnv(VectorEnv):
                 observations[i] = self._readouts[i, :N_OBS]
             if stopped.size:
                 self._outputs(stopped, True, outputs, actions)
-        rewards, terminated = outputs[0][bt.F_REWARD], outputs[1][bt.B_TERMINATED]
+        rewards, terminated = F[bt.F_REWARD], B[bt.B_TERMINATED]
         truncated = (self._elapsed_steps >= self.max_episode_steps if self.max_episode_steps is not None
                      else np.zeros(self.num_envs, dtype=bool))
         ended = np.flatnonzero(terminated | truncated)
@@ -307,8 +308,10 @@ class CompassGaitVectorEnv(VectorEnv):
         terms = self._outputs_generic(np.arange(self.num_envs), True, outputs, actions)
         if len(terms) == 0:
             return outputs
-        outputs = (np.concatenate([outputs[0][:bt.F_TERMS], np.array(list(terms.values()))]), *outputs[1:])
-        return outputs
+        F = np.empty((bt.F_TERMS + len(terms), outputs[0].shape[1]))
+        F[:bt.F_TERMS] = outputs[0]
+        F[bt.F_TERMS:, :self.num_envs] = np.array(list(terms.values()))
+        return (F, *outputs[1:])
 
     def _outputs_generic(self, rows: np.ndarray, stepped: bool, outputs, actions: np.ndarray) -> dict:
         """``_outputs`` by ``walker_info`` and the task's ``reward_terms``, which it returns (those that fit the
@@ -406,7 +409,7 @@ class _InfoLabels:
         self._phase, self._fall_reason = _Labels(_PHASE_NAMES), _Labels(_FALL_REASONS)
 
     def of(self, outputs) -> tuple[np.ndarray, np.ndarray]:
-        codes = outputs[2]
+        codes = bt.columns(outputs)[2]
         return self._phase.of(codes[bt.I_MODE]), self._fall_reason.of(codes[bt.I_FALL_REASON])
 
 

@@ -138,7 +138,7 @@ def info_from_outputs(outputs, term_names, names=None) -> dict[str, Any]:
     1-D for one env (plain Python values), 2-D for a batch (arrays over its envs, views of the tables). With
     ``term_names`` (``task.kernel_term_names()``) it carries the reward terms, else not (at a reset). ``names``:
     the ``phase`` and ``fall_reason`` entries if already made (a batch's object arrays cost more than the rest)."""
-    F, B, I, P = outputs
+    F, B, I, P = bt.columns(outputs)
     f, b, i = (F.tolist(), B.tolist(), I.tolist()) if F.ndim == 1 else (F, B, I)
     phase, fall_reason = names or (_PHASE_NAMES[i[bt.I_MODE]], _FALL_REASONS[i[bt.I_FALL_REASON]])
     info = {

@@ -111,12 +111,30 @@ I_FALL_REASON = 2
 N_I = 3
 
 
+# Each row of a batch's tables is padded past its n entries: rows whose starts lie a multiple of 4 KiB apart share L1
+# cache sets, and a kernel that writes one column of twenty such rows at a time evicts its own lines (4096 envs, the
+# outputs of every row, serial: 224-244 us unpadded, 106-111 us padded).
+ROW_PAD_BYTES = 128
+
+
 def new_outputs(n: int | None, fill=np.empty, n_terms: int = N_TERMS):
     """Output tables ``(F, B, I, P)`` for ``n`` envs (columns), made by ``fill`` (``np.empty`` or ``np.zeros``),
-    with ``n_terms`` reward terms; a 1-D set (one env) for ``n`` None."""
-    shape = () if n is None else (n,)
-    return (fill((F_TERMS + n_terms, *shape)), fill((N_B, *shape), dtype=np.bool_),
-            fill((N_I, *shape), dtype=np.int64), fill((*shape, 4)))
+    with ``n_terms`` reward terms; a 1-D set (one env) for ``n`` None. A batch's ``F``, ``B`` and ``I`` rows are
+    longer than ``n`` (``ROW_PAD_BYTES``): ``columns`` cuts them to the envs."""
+    if n is None:
+        return (fill(F_TERMS + n_terms), fill(N_B, dtype=np.bool_), fill(N_I, dtype=np.int64), fill(4))
+    pad = ROW_PAD_BYTES // 8
+    return (fill((F_TERMS + n_terms, n + pad)), fill((N_B, n + ROW_PAD_BYTES), dtype=np.bool_),
+            fill((N_I, n + pad), dtype=np.int64), fill((n, 4)))
+
+
+def columns(outputs):
+    """The output tables cut to their envs' columns (views; a 1-D set as it is)."""
+    F, B, I, P = outputs
+    if F.ndim == 1:
+        return outputs
+    n = P.shape[0]
+    return F[:, :n], B[:, :n], I[:, :n], P
 
 
 @njit(cache=True, nogil=True, _nrt=False)
