@@ -15,6 +15,7 @@ the physics batched as above, then the task's methods and ``walker_info`` on arr
 from __future__ import annotations
 
 import sys
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -126,8 +127,8 @@ class CompassGaitVectorEnv(VectorEnv):
         self._generic_terms: tuple[str, ...] = ()
         self._rngs: list[np.random.Generator | None] = [None] * n
         # The arrays a step returns (observations and output tables) and the terminal copies for final_info.
-        self._step_arrays = _Recycled(lambda: (np.empty((n, N_OBS)), *bt.new_outputs(n)))
-        self._final_arrays = _Recycled(lambda: bt.new_outputs(n))
+        self._step_arrays = _Recycled(partial(_step_arrays, n))
+        self._final_arrays = _Recycled(partial(bt.new_outputs, n))
         self._labels, self._final_labels = _InfoLabels(), _InfoLabels()
         self._has_reset = False
 
@@ -348,6 +349,11 @@ _GENERIC_FLOATS = {"x_position": bt.F_X_POSITION, "x_velocity": bt.F_X_VELOCITY,
                    "zmp": bt.F_ZMP, "positive_work": bt.F_POSITIVE_WORK, "cot": bt.F_COT}
 _GENERIC_BOOLS = {"heel_strike": bt.B_HEEL_STRIKE, "zmp_in_support": bt.B_ZMP_IN_SUPPORT, "slip": bt.B_SLIP,
                   "fallen": bt.B_FALLEN, "is_success": bt.B_SUCCESS}
+
+
+def _step_arrays(n: int) -> tuple[np.ndarray, ...]:
+    """The arrays a step of ``n`` envs returns: observations, then the output tables."""
+    return np.empty((n, N_OBS)), *bt.new_outputs(n)
 
 
 class _Recycled:

@@ -3,6 +3,7 @@
 import copy
 import math
 import multiprocessing
+import pickle
 
 import gymnasium as gym
 import numpy as np
@@ -226,6 +227,21 @@ def test_results_the_caller_keeps_are_never_overwritten_by_later_steps():
         _assert_infos_identical(held[4], reference[4], "kept")
     for view, reference in kept_views:
         assert np.array_equal(view, reference)
+
+
+def test_a_pickled_batch_steps_on_as_the_original():
+    envs = gym.make_vec("biped_envs/CompassGaitRecover-v0", num_envs=4, push_interval=0.3)
+    envs.reset(seed=2)
+    for _ in range(3):
+        envs.step(np.zeros((4, 3), dtype=np.float32))
+    twin = pickle.loads(pickle.dumps(envs))
+    rng = np.random.default_rng(0)
+    for t in range(40):
+        actions = _actions(rng, 4, 0.3)
+        step, twin_step = envs.step(actions), twin.step(actions)
+        for mine, theirs in zip(step[:4], twin_step[:4]):
+            assert np.array_equal(mine, theirs), f"step {t}"
+        _assert_infos_identical(step[4], twin_step[4], f"step {t}")
 
 
 def test_a_large_batch_runs_in_chunks_on_threads_with_the_serial_loop_results():
