@@ -230,26 +230,22 @@ def test_a_foot_sliding_on_its_friction_cone_is_a_slip():
     assert slipping and all(abs(c.tangential_force) >= 0.95 * 0.2 * c.normal_force for c in slipping)
 
 
-def test_a_landing_foot_that_friction_holds_is_not_a_slip_while_mujoco_brings_it_to_rest():
-    """Through MuJoCo's soft impacts a landing foot the friction cone holds slides for a few milliseconds, from the
-    control step after it landed (where the feet are judged), far inside the cone: none of those steps is a slip.
-    (Seed 118 of the thesis rule on Recover has such a landing at step 331.)"""
-    env = make("biped_envs/FootedWalkerRecover-v0")
-    policy = rule_baselines.make("thesis", env)
-    obs, _ = env.reset(seed=118)
-    state, start, transients = None, True, 0
-    for _ in range(400):
-        action, state = policy.predict(obs, state, np.array([start]))
-        on_ground_before = env.unwrapped._on_ground
-        obs, _, terminated, _, info = env.step(action)
-        start = False
-        side, stance = env.unwrapped._stance, env.unwrapped._contacts[0]
-        judged = on_ground_before[side] and stance.normal_force > 0.05 * 20.0 * 9.81
-        if judged and stance.slip_speed > 0.05 and abs(stance.tangential_force) < 0.5 * 0.8 * stance.normal_force:
-            transients += 1
-        if terminated:
-            break
-    assert transients > 0 and info["fall_reason"] != "slip" and not info["slip"]
+def test_a_fast_foot_far_inside_its_friction_cone_is_not_a_slip():
+    """MuJoCo's soft contact takes a few milliseconds to stop a landing foot that friction holds: a foot moving at
+    0.3 m/s with |F_x| = 0.25 mu F_y (what such landings show, scripts/slip_friction_ratio.py) is no slip; the same
+    foot on its cone is."""
+    from biped_envs.mujoco.walker import FootContact
+
+    env = make("biped_envs/FootedWalkerWalk-v0")
+    obs, _ = env.reset(seed=0)
+    base = env.unwrapped
+    base._steps_since_heel_strike = 100
+    weight = base.walker_params.total_mass * 9.81
+    air = FootContact(False, 0.0, 0.0, math.nan, 0.0, (math.nan, math.nan))
+    for ratio, reason in ((0.25, ""), (1.0, "slip")):
+        foot = FootContact(True, weight, ratio * 0.8 * weight, 0.0, 0.3, (-0.1, 0.1))
+        base._contacts = (foot, air)
+        assert base._fall((True, True), obs) == reason
 
 
 def test_a_full_stop_puts_the_walker_at_rest_on_both_feet_where_it_struck():
