@@ -59,8 +59,9 @@ def episode_actor(policy):
     return act
 
 
-def run_episode(env: gym.Env, policy, seed: int, record_trace: bool = False) -> EpisodeRecord:
-    """Run one episode of ``policy`` (SB3 ``predict``) from ``env.reset(seed=seed)``."""
+def run_episode(env: gym.Env, policy, seed: int, record_trace: bool = False, on_step=None) -> EpisodeRecord:
+    """Run one episode of ``policy`` (SB3 ``predict``) from ``env.reset(seed=seed)``; ``on_step(obs, info)``, if
+    given, is called after every step (for what a study reads off the env as it goes)."""
     obs, info = env.reset(seed=seed)
     dt = env.unwrapped.dt
     steps = outside = 0
@@ -76,6 +77,8 @@ def run_episode(env: gym.Env, policy, seed: int, record_trace: bool = False) -> 
             zmp_low, zmp_high = min(zmp_low, info["zmp"]), max(zmp_high, info["zmp"])
             outside += not info["zmp_in_support"]
         slipped |= info["slip"]
+        if on_step is not None:
+            on_step(obs, info)
         if record_trace:
             for key, value in zip(("theta_st", "theta_sw", "dtheta_st", "dtheta_sw"), obs[:4]):
                 trace[key].append(float(value))

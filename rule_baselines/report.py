@@ -27,7 +27,7 @@ import numpy as np
 import biped_envs  # noqa: F401
 import rule_baselines
 from biped_envs import analysis
-from biped_envs.evaluation import episode_actor, format_falls, run_episode, run_episodes, summarise
+from biped_envs.evaluation import format_falls, run_episode, run_episodes, summarise
 from biped_envs.models.params import CompassGaitParams
 from biped_envs.tasks import StartTask
 from rule_baselines.model_view import ModelView
@@ -84,15 +84,13 @@ def strike_half_angles(env_id: str, episodes: int = 5) -> np.ndarray:
     env = gym.make(env_id)
     policy = rule_baselines.make("thesis", env)
     angles = []
+
+    def note_strike(_, info) -> None:
+        if info["heel_strike"]:
+            angles.append(abs(float(info["post_impact_state"][0])))
+
     for seed in range(episodes):
-        obs, _ = env.reset(seed=seed)
-        act = episode_actor(policy)
-        while True:
-            obs, _, terminated, truncated, info = env.step(act(obs))
-            if info["heel_strike"]:
-                angles.append(abs(float(info["post_impact_state"][0])))
-            if terminated or truncated:
-                break
+        run_episode(env, policy, seed, on_step=note_strike)
     env.close()
     return np.array(angles)
 

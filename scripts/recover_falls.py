@@ -20,7 +20,7 @@ import numpy as np
 
 import biped_envs  # noqa: F401  (registers the envs)
 import rule_baselines
-from biped_envs.evaluation import episode_actor
+from biped_envs.evaluation import run_episode
 
 HEEL_STRIKE_WINDOW_STEPS = 5
 
@@ -31,30 +31,29 @@ def fall_contexts(env_id: str, rule: str, episodes: int, push_window: float, sto
     dt = env.unwrapped.dt
     outcomes: Counter = Counter()
     for seed in range(episodes):
-        obs, info = env.reset(seed=seed)
-        act = episode_actor(policy)
-        last_push = last_stop = last_heel_strike = -np.inf
-        step = 0
-        while True:
-            obs, _, terminated, truncated, info = env.step(act(obs))
+        # Control-step index of the latest step, push, full stop and heel strike.
+        last = {"step": -1, "push": -np.inf, "stop": -np.inf, "heel strike": -np.inf}
+
+        def note(obs, info) -> None:
+            last["step"] += 1
             walker = env.unwrapped.walker
             if walker.data.xfrc_applied[walker._hip_body, 0] != 0.0:
-                last_push = step
+                last["push"] = last["step"]
             if info["heel_strike"]:
-                last_heel_strike = step
+                last["heel strike"] = last["step"]
                 if info["phase"] == "double" and obs[2] == 0.0 and obs[3] == 0.0:  # the task stopped it there
-                    last_stop = step
-            if terminated or truncated:
-                break
-            step += 1
-        if not info["fall_reason"]:
-            outcomes["success" if info["is_success"] else "no fall, no success"] += 1
+                    last["stop"] = last["step"]
+
+        record = run_episode(env, policy, seed, on_step=note)
+        if not record.fall_reason:
+            outcomes["success" if record.success else "no fall, no success"] += 1
             continue
+        step = last["step"]
         context = [name for name, recent in (
-            ("push", (step - last_push) * dt <= push_window),
-            ("stop", (step - last_stop) * dt <= stop_window),
-            ("heel strike", step - last_heel_strike <= HEEL_STRIKE_WINDOW_STEPS)) if recent]
-        outcomes[f"{info['fall_reason']} after {' + '.join(context) if context else 'walking'}"] += 1
+            ("push", (step - last["push"]) * dt <= push_window),
+            ("stop", (step - last["stop"]) * dt <= stop_window),
+            ("heel strike", step - last["heel strike"] <= HEEL_STRIKE_WINDOW_STEPS)) if recent]
+        outcomes[f"{record.fall_reason} after {' + '.join(context) if context else 'walking'}"] += 1
     return outcomes
 
 

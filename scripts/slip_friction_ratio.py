@@ -20,7 +20,7 @@ import numpy as np
 import biped_envs  # noqa: F401  (registers the envs)
 import rule_baselines
 from biped_envs.envs.mujoco_walker import SLIP_SPEED
-from biped_envs.evaluation import episode_actor
+from biped_envs.evaluation import run_episode
 
 CASES = (("passive", "biped_envs/FootedWalkerWalk-v0"), ("thesis", "biped_envs/FootedWalkerRecover-v0"))
 
@@ -30,15 +30,13 @@ def friction_ratios(rule: str, env_id: str, seeds: range) -> np.ndarray:
     policy = rule_baselines.make(rule, env)
     mu = env.unwrapped.params.friction
     ratios = []
+
+    def note_fast_feet(*_) -> None:
+        ratios.extend(abs(c.tangential_force) / (mu * c.normal_force) for c in env.unwrapped._contacts
+                      if c.in_contact and c.normal_force > 10.0 and c.slip_speed > SLIP_SPEED)
+
     for seed in seeds:
-        obs, _ = env.reset(seed=seed)
-        act = episode_actor(policy)
-        while True:
-            obs, _, terminated, truncated, _ = env.step(act(obs))
-            ratios += [abs(c.tangential_force) / (mu * c.normal_force) for c in env.unwrapped._contacts
-                       if c.in_contact and c.normal_force > 10.0 and c.slip_speed > SLIP_SPEED]
-            if terminated or truncated:
-                break
+        run_episode(env, policy, seed, on_step=note_fast_feet)
     return np.array(ratios)
 
 

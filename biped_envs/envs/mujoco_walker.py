@@ -138,8 +138,8 @@ class MujocoWalkerEnv(MujocoEnv):
     - ``"slip"``: a loaded stance foot (judged from the control step after it landed, while it carries at least 5 %
       of the weight) slides faster than ``SLIP_SPEED`` = 0.05 m/s with its friction force at the Coulomb limit
       (``|F_x| >= 0.95 μ F_y``: a soft MuJoCo contact that holds a landing foot still takes a few milliseconds to
-      stop it); ``info["slip"]`` is then True. The trailing
-      foot is not judged for ``IMPACT_GRACE_TIME`` = 0.02 s after a heel strike, while it unloads;
+      stop it); ``info["slip"]`` is then True. The trailing foot is not judged for ``IMPACT_GRACE_TIME`` = 0.02 s
+      after a heel strike, while it unloads;
     - ``"zmp"``: a stance foot has rotated more than ``FOOT_ROTATION_LIMIT`` = 0.1 rad about its toe or heel (the
       rear foot of a double support may rise on its toe: that is the push-off), or the centre of pressure stays
       outside the support polygon for more than ``ZMP_GRACE_TIME`` = 0.02 s (the compass twin's couples against
