@@ -45,6 +45,8 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=30)
     parser.add_argument("--first-seed", type=int, default=100)
     args = parser.parse_args()
+    if args.episodes < 1:
+        parser.error(f"--episodes must be at least 1, got {args.episodes}")
     seeds = range(args.first_seed, args.first_seed + args.episodes)
     print(f"|F_x| / mu F_y of loaded feet faster than {SLIP_SPEED} m/s, seeds {seeds.start}…{seeds.stop - 1}:")
     print("  rule / env: steps; 5 25 50 75 95th percentiles")
