@@ -8,13 +8,17 @@ env's autoreset does).
 CPU time, not wall time, is the figure to compare across runs on a shared machine: ``time.process_time`` (all
 threads of the process) for the pooled kernel and the full step, ``time.thread_time`` for the serial kernel on the
 calling thread. Each figure is the best of ``--repeats`` passes. The kernel is timed on states and inputs recorded
-from the env itself, so it sees the same mix of phases (walking, falling, resetting) as the full step.
+from the env itself, so it sees the same mix of phases (walking, falling, resetting) as the full step; the serial
+kernel also with every walker stepped alone (``walker_step`` row by row, as before ``models.lanes``), which shows
+what the side-by-side blocks gain.
 
-Threads: for the env-step kernel (``batch.step_envs``: physics, readout, reward and info) the pooled pass is also
-timed on the wall clock, with the cores it used (process CPU / wall) and the time its threads spent runnable but
-waiting for a core (the kernel's run-queue delay, ``/proc/self/task/*/schedstat``), at each ``--chunks`` setting of
-``batch.CHUNKS_PER_THREAD``: a speed-up below the thread count with CPU time equal to the serial loop's and a large
-run-queue wait means other processes held the cores, not that the threads got in each other's way.
+Threads: the pooled figures are the pool's even where ``batch`` would choose the calling thread alone
+(``batch.CHOOSE_THREADS`` off); the full step is as users get it. For the env-step kernel (``batch.step_envs``:
+physics, readout, reward and info) the pooled pass is also timed on the wall clock, with the cores it used (process
+CPU / wall) and the time its threads spent runnable but waiting for a core (the kernel's run-queue delay,
+``/proc/self/task/*/schedstat``), at each ``--chunks`` setting of ``batch.CHUNKS_PER_THREAD``: a speed-up below the
+thread count with CPU time equal to the serial loop's and a large run-queue wait means other processes held the
+cores, not that the threads got in each other's way.
 """
 
 from __future__ import annotations
@@ -30,10 +34,19 @@ import numpy as np
 import biped_envs  # noqa: F401  (registers the envs)
 from biped_envs.envs.compass_gait import MAX_SUBSTEP
 from biped_envs.models import batch
-from numba import config
+from biped_envs.models import walker as wk
+from numba import config, njit
 
 WALK = "biped_envs/CompassGaitWalk-v0"
 ACTION_SCALE = 0.3
+
+
+@njit(cache=True)
+def _step_rows_one_by_one(S, U, p, dt, max_substep):
+    """``batch._step_rows`` without the side-by-side blocks (``models.lanes``): ``walker_step`` on each row."""
+    ws = wk.new_workspace()
+    for j in range(S.shape[0]):
+        wk.walker_step_ws(S[j], U[j], p, dt, max_substep, ws)
 
 
 def _record(env, actions, steps: int):
@@ -95,6 +108,11 @@ def main() -> None:
             np.copyto(work, S)
             batch._step_rows(work, U, p, dt, MAX_SUBSTEP)
 
+    def one_by_one_kernel():
+        for S, U in zip(states, inputs):
+            np.copyto(work, S)
+            _step_rows_one_by_one(work, U, p, dt, MAX_SUBSTEP)
+
     def pooled_kernel():
         for S, U in zip(states, inputs):
             np.copyto(work, S)
@@ -129,6 +147,7 @@ def main() -> None:
     def pooled_env_kernel_at(chunks: int) -> tuple[float, float, float]:
         """(wall, process CPU, run-queue wait) of the pooled env-step kernel, best pass by wall."""
         batch.CHUNKS_PER_THREAD = chunks
+        batch.CHOOSE_THREADS = False
         results = []
         for _ in range(args.repeats):
             w0, c0, q0 = time.perf_counter(), time.process_time(), _run_queue_wait()
@@ -144,6 +163,8 @@ def main() -> None:
     per = 1e6 / env_steps
     copy = best(copies, time.thread_time)
     kernel_serial = best(serial_kernel, time.thread_time) - copy
+    kernel_one_by_one = best(one_by_one_kernel, time.thread_time) - copy
+    batch.CHOOSE_THREADS = False  # the pool itself, whether or not it is the faster way here
     kernel_pooled = best(pooled_kernel, time.process_time) - copy
     readout = best(serial_readout, time.thread_time)
     env_serial = best(env_kernel(False), time.thread_time) - copy
@@ -151,12 +172,14 @@ def main() -> None:
     default_chunks = batch.CHUNKS_PER_THREAD
     env_pooled = {chunks: pooled_env_kernel_at(chunks) for chunks in args.chunks}
     batch.CHUNKS_PER_THREAD = default_chunks
+    batch.CHOOSE_THREADS = True  # the full step as users get it
     load.append(os.getloadavg()[0])
     full_cpu = best(full_step, time.process_time)
     full_wall = best(full_step, time.perf_counter)
     load.append(os.getloadavg()[0])
     print(f"num_envs {n}, {args.steps} steps x {args.repeats} repeats, load average {min(load):.2f}-{max(load):.2f}")
     print(f"  kernel, serial (thread CPU)      {kernel_serial * per:7.3f} us/env-step")
+    print(f"  kernel, serial, walkers one by one (no side-by-side blocks) {kernel_one_by_one * per:7.3f} us/env-step")
     print(f"  kernel, pooled (process CPU)     {kernel_pooled * per:7.3f} us/env-step")
     print(f"  readout, serial (thread CPU)     {readout * per:7.3f} us/env-step")
     print(f"  env-step kernel, serial (thread CPU) {env_serial * per:7.3f} us/env-step  (physics, readout, outputs); "

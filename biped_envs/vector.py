@@ -2,11 +2,12 @@
 
 ``gym.make_vec("biped_envs/CompassGaitWalk-v0", num_envs=4096)`` returns a ``CompassGaitVectorEnv`` (it is every
 analytic ID's ``vector_entry_point``). A step is one pass of ``biped_envs.models.batch.step_envs`` over the rows, on
-every core: the ``walker_step`` that ``CompassGaitEnv`` calls, the readout, and the reward terms, episode end and
-``info`` numbers of ``batch.env_outputs_row``, the function the single env calls on its one walker. What is left to
-Python is what needs each env's random generator (starts, pushes, stops, in the order the single env draws them) and
-the dict of arrays Gymnasium returns. So each env of the batch follows, to the last bit, the trajectory ``gym.make``
-gives it for the same seed and actions.
+every core: the ``walker_step`` that ``CompassGaitEnv`` calls (walkers in plain single support advanced side by
+side in vector instructions, with the same numbers: ``biped_envs.models.lanes``), the readout, and the reward terms,
+episode end and ``info`` numbers of ``batch.env_outputs_row``, the function the single env calls on its one walker.
+What is left to Python is what needs each env's random generator (starts, pushes, stops, in the order the single
+env draws them) and the dict of arrays Gymnasium returns. So each env of the batch follows, to the last bit, the
+trajectory ``gym.make`` gives it for the same seed and actions.
 
 A task the kernels do not know (a ``Task`` subclass: ``Task.kernel_coefficients`` is None) takes the generic path:
 the physics batched as above, then the task's methods and ``walker_info`` on arrays, as the single env does.

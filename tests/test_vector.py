@@ -4,6 +4,7 @@ import copy
 import math
 import multiprocessing
 import pickle
+import time
 
 import gymnasium as gym
 import numpy as np
@@ -244,7 +245,8 @@ def test_a_pickled_batch_steps_on_as_the_original():
         _assert_infos_identical(step[4], twin_step[4], f"step {t}")
 
 
-def test_a_large_batch_runs_in_chunks_on_threads_with_the_serial_loop_results():
+def test_a_large_batch_runs_in_chunks_on_threads_with_the_serial_loop_results(monkeypatch):
+    monkeypatch.setattr(batch, "CHOOSE_THREADS", False)  # the pool, even where the calling thread alone is faster
     num_envs = 2 * batch.PARALLEL_MIN_ROWS
     envs = gym.make_vec("biped_envs/CompassGaitRecover-v0", num_envs=num_envs)
     envs.reset(seed=0)
@@ -412,3 +414,28 @@ def test_ppo_learns_through_the_sb3_adapter_under_vec_monitor():
     model.learn(2048)
     assert model.num_timesteps >= 2048
     assert len(model.ep_info_buffer) > 0 and len(model.ep_success_buffer) > 0
+
+
+def test_a_kernel_runs_on_the_pool_or_alone_whichever_its_own_calls_found_faster(monkeypatch):
+    """``batch._over_ranges`` times a kernel's calls both ways and keeps the faster: here, a kernel whose rows cost
+    time (the threads share them) and one whose calls cost time whatever their size (one call beats many)."""
+    monkeypatch.setattr(batch.config, "NUMBA_NUM_THREADS", 2)
+    monkeypatch.setattr(batch, "CHOOSE_THREADS", True)
+    n = 4 * batch.PARALLEL_MIN_ROWS
+    calls = []
+
+    def per_row(lo, hi):
+        calls.append(hi - lo)
+        time.sleep(2e-5 * (hi - lo))
+
+    def per_call(lo, hi):
+        calls.append(hi - lo)
+        time.sleep(0.004)
+
+    for kernel, pooled in ((per_row, True), (per_call, False)):
+        for _ in range(2 + 4 * batch.TRIAL_BLOCK):  # the untimed first call, the trial, the call that ends it
+            batch._over_ranges(kernel, n, ())
+        assert batch._thread_choices[(kernel, n)].pooled == pooled
+        calls.clear()
+        batch._over_ranges(kernel, n, ())
+        assert (max(calls) < n) == pooled and sum(calls) == n

@@ -2,8 +2,11 @@
 
 A batch is ``S[n, N_WALKER]`` (each row a walker array of ``biped_envs.models.walker``) with inputs ``U[n, N_INPUT]``
 held over the control step; every walker shares the parameters ``p``. The rows are independent, so each row meets
-its own hybrid events exactly as ``walker_step`` alone would: a batch of one and ``walker_step`` are the same code,
-which is how the single env and the batched env share one implementation of the physics.
+its own hybrid events exactly as ``walker_step`` alone would. The rows go in blocks of ``lanes.LANES``: the block's
+walkers whose step is one plain single-support substep are advanced side by side in vector instructions
+(``models.lanes``: the same operations, so the same numbers bit for bit), the others by ``walker_step`` one at a
+time. That is how the single env, which calls ``walker_step``, and the batched env share one implementation of the
+physics.
 
 Parallelism: the rows are cut into a few chunks per thread and each chunk runs the serial numba loop with the GIL
 released, on the calling thread and a pool of ``NUMBA_NUM_THREADS`` − 1 Python threads (numba's setting: the CPU
@@ -28,6 +31,7 @@ from __future__ import annotations
 import math
 import os
 import threading
+import time
 from concurrent.futures import ThreadPoolExecutor
 from itertools import pairwise
 
@@ -36,6 +40,7 @@ from numba import config, njit
 
 from biped_envs.models import walker as wk
 from biped_envs.models.integrator import new_workspace
+from biped_envs.models.lanes import LANES, new_block, step_rows
 from biped_envs.models.compass_gait import (
     BETA,
     DBETA,
@@ -50,6 +55,7 @@ from biped_envs.models.compass_gait import (
     WORK,
 )
 from biped_envs.models.params import LEG_LENGTH
+from biped_envs.models.trig import sincos
 from biped_envs.models.rewards import K_WEIGHT_LENGTH, kernel_is_success, kernel_reward_terms
 
 # Columns of the readout: the observation first.
@@ -80,8 +86,9 @@ def walker_readout_ws(s, u, p, out, ws):
     out[6] = 1.0 if mode == wk.REST or mode == wk.PUSH_OFF else 0.0
     out[7] = 1.0 if mode == wk.PUSH_OFF else 0.0
     L = p[LEG_LENGTH]
-    out[HIP_X] = s[wk.STANCE_X] + L * math.sin(s[TH_ST])
-    out[HIP_VX] = L * math.cos(s[TH_ST]) * s[DTH_ST]
+    sin_st, cos_st = sincos(s[TH_ST])
+    out[HIP_X] = s[wk.STANCE_X] + L * sin_st
+    out[HIP_VX] = L * cos_st * s[DTH_ST]
     zmp, inside = wk.contact_summary_ws(s, u, p, ws)
     out[ZMP] = zmp
     out[ZMP_IN_SUPPORT] = 1.0 if inside else 0.0
@@ -216,6 +223,50 @@ def _cost_of_transport(work, distance, weight):
 # Below this many rows a batch runs on the calling thread: handing chunks to the pool costs more than the rows.
 PARALLEL_MIN_ROWS = 256
 CHUNKS_PER_THREAD = 4
+# Above it the pool does not always pay either: on this project's 2-core machine the env-step kernel at 4096 rows
+# ran faster on the calling thread alone, at 16384 faster on both (``python -m bench.vector`` with
+# NUMBA_NUM_THREADS=1 and 2). So every kernel times its own calls at each batch size both ways now and then and
+# takes the faster way until the next trial (``_ThreadChoice``). The numbers are the same either way: the rows are
+# independent.
+CHOOSE_THREADS = True  # False: always the pool above PARALLEL_MIN_ROWS (the benchmarks that time the pool itself)
+TRIAL_BLOCK = 8  # consecutive calls each way in a trial, twice each way
+CALLS_PER_TRIAL = 2000  # a trial every so many calls, so that the choice follows the machine's load
+
+
+class _ThreadChoice:
+    """Serial or pooled, for one kernel at one batch size: the faster in the last trial.
+
+    A trial runs blocks of ``TRIAL_BLOCK`` calls each way, alternately, and times each call from its start to the
+    start of the next one: what a step of the caller's loop costs with the kernel run that way, including whatever
+    the way costs the caller's own work in between. The lower median wins."""
+
+    def __init__(self) -> None:
+        self.calls = 0
+        self.pooled = True
+        self.periods: tuple[list[float], list[float]] = ([], [])  # serial, pooled
+        self.last: tuple[int, float] | None = None  # (way, start) of the last timed call
+
+    def run(self, serial, pooled) -> None:
+        now = time.perf_counter()
+        if self.last is not None:
+            way, start = self.last
+            self.periods[way].append(now - start)
+            self.last = None
+            if len(self.periods[0]) + len(self.periods[1]) == 4 * TRIAL_BLOCK:
+                self.pooled = float(np.median(self.periods[1])) < float(np.median(self.periods[0]))
+                self.periods = ([], [])
+        # Call 0 is not timed: it may compile the kernel.
+        phase = (self.calls - 1) % CALLS_PER_TRIAL if self.calls else -1
+        self.calls += 1
+        if 0 <= phase < 4 * TRIAL_BLOCK:
+            way = (phase // TRIAL_BLOCK) % 2
+            self.last = (way, now)
+        else:
+            way = 1 if self.pooled else 0
+        (pooled if way else serial)()
+
+
+_thread_choices: dict[tuple, _ThreadChoice] = {}
 
 _pool: ThreadPoolExecutor | None = None
 
@@ -273,17 +324,28 @@ def _in_chunks(kernel, rows: tuple[np.ndarray, ...], shared: tuple) -> None:
     def on_range(lo, hi, *_):
         kernel(*(array[lo:hi] for array in rows), *shared)
 
-    _over_ranges(on_range, rows[0].shape[0], ())
+    _over_ranges(on_range, rows[0].shape[0], (), key=kernel)
 
 
-def _over_ranges(kernel, n: int, args: tuple) -> None:
-    """``kernel(lo, hi, *args)`` over ranges of the ``n`` rows, on the pool's threads and the calling thread when
-    the batch is large: each takes the next range when it is free, so the caller works instead of waiting."""
-    global _pool
-    threads = config.NUMBA_NUM_THREADS
-    if n < PARALLEL_MIN_ROWS or threads == 1:
+def _over_ranges(kernel, n: int, args: tuple, key=None) -> None:
+    """``kernel(lo, hi, *args)`` over ranges of the ``n`` rows: on the calling thread alone for a small batch,
+    else on the pool's threads and the calling thread, or on the calling thread alone where that was faster in the
+    last trial (``_ThreadChoice``; ``key`` names the kernel, ``kernel`` itself by default)."""
+    if n < PARALLEL_MIN_ROWS or config.NUMBA_NUM_THREADS == 1:
         kernel(0, n, *args)
         return
+    if not CHOOSE_THREADS:
+        _on_pool(kernel, n, args)
+        return
+    choice = _thread_choices.setdefault((kernel if key is None else key, n), _ThreadChoice())
+    choice.run(lambda: kernel(0, n, *args), lambda: _on_pool(kernel, n, args))
+
+
+def _on_pool(kernel, n: int, args: tuple) -> None:
+    """``kernel(lo, hi, *args)`` over ranges of the ``n`` rows on the pool's threads and the calling thread: each
+    takes the next range when it is free, so the caller works instead of waiting."""
+    global _pool
+    threads = config.NUMBA_NUM_THREADS
     if _pool is None:
         _pool = ThreadPoolExecutor(threads - 1, thread_name_prefix="biped_envs-batch")
     bounds = np.linspace(0, n, threads * CHUNKS_PER_THREAD + 1).astype(np.intp).tolist()
@@ -306,25 +368,27 @@ def _over_ranges(kernel, n: int, args: tuple) -> None:
 
 @njit(nogil=True, cache=True)
 def _step_rows(S, U, p, dt, max_substep):
-    _step_rows_ws(S, U, p, dt, max_substep, new_workspace())
+    _step_rows_ws(S, U, p, dt, max_substep, new_workspace(), new_block())
 
 
 @njit(nogil=True, cache=True, _nrt=False)
-def _step_rows_ws(S, U, p, dt, max_substep, ws):
-    for i in range(S.shape[0]):
-        wk.walker_step_ws(S[i], U[i], p, dt, max_substep, ws)
+def _step_rows_ws(S, U, p, dt, max_substep, ws, W):
+    for lo in range(0, S.shape[0], LANES):
+        step_rows(S, U, lo, min(lo + LANES, S.shape[0]), p, dt, max_substep, ws, W)
 
 
 @njit(nogil=True, cache=True)
 def _step_read_rows(S, U, R, p, dt, max_substep):
-    _step_read_rows_ws(S, U, R, p, dt, max_substep, new_workspace())
+    _step_read_rows_ws(S, U, R, p, dt, max_substep, new_workspace(), new_block())
 
 
 @njit(nogil=True, cache=True, _nrt=False)
-def _step_read_rows_ws(S, U, R, p, dt, max_substep, ws):
-    for i in range(S.shape[0]):
-        wk.walker_step_ws(S[i], U[i], p, dt, max_substep, ws)
-        walker_readout_ws(S[i], U[i], p, R[i], ws)
+def _step_read_rows_ws(S, U, R, p, dt, max_substep, ws, W):
+    for lo in range(0, S.shape[0], LANES):
+        hi = min(lo + LANES, S.shape[0])
+        step_rows(S, U, lo, hi, p, dt, max_substep, ws, W)
+        for i in range(lo, hi):
+            walker_readout_ws(S[i], U[i], p, R[i], ws)
 
 
 @njit(nogil=True, cache=True)
@@ -341,26 +405,30 @@ def _read_rows_ws(S, U, R, p, ws):
 @njit(nogil=True, cache=True)
 def _step_env_rows(lo, hi, S, U, R, O, A, push, scale, before, time, start_x, F, B, I, P, c, p, dt, max_substep):
     _step_env_rows_ws(lo, hi, S, U, R, O, A, push, scale, before, time, start_x, F, B, I, P, c, p, dt, max_substep,
-                      new_workspace())
+                      new_workspace(), new_block())
 
 
 @njit(nogil=True, cache=True, _nrt=False)
 def _step_env_rows_ws(lo, hi, S, U, R, O, A, push, scale, before, time, start_x, F, B, I, P, c, p, dt, max_substep,
-                      ws):
-    for j in range(lo, hi):
-        s, u, r, a = S[j], U[j], R[j], A[j]
-        u[U_HIP] = a[0] * scale[0]
-        u[U_STANCE_ANKLE] = a[1] * scale[1]
-        u[U_TRAILING_ANKLE] = a[2] * scale[2]
-        u[U_PUSH_X] = push[j]
-        before[j, 0] = r[HIP_X]
-        before[j, 1] = s[WORK]
-        wk.walker_step_ws(s, u, p, dt, max_substep, ws)
-        walker_readout_ws(s, u, p, r, ws)
-        for k in range(N_OBS):
-            O[j, k] = r[k]
-        env_outputs_row(s, r, a, before[j, 0], before[j, 1], time[j], start_x[j], True, c, p, dt, F[:, j], B[:, j],
-                        I[:, j], P[j])
+                      ws, W):
+    for block_lo in range(lo, hi, LANES):
+        block_hi = min(block_lo + LANES, hi)
+        for j in range(block_lo, block_hi):
+            u, a = U[j], A[j]
+            u[U_HIP] = a[0] * scale[0]
+            u[U_STANCE_ANKLE] = a[1] * scale[1]
+            u[U_TRAILING_ANKLE] = a[2] * scale[2]
+            u[U_PUSH_X] = push[j]
+            before[j, 0] = R[j, HIP_X]
+            before[j, 1] = S[j, WORK]
+        step_rows(S, U, block_lo, block_hi, p, dt, max_substep, ws, W)
+        for j in range(block_lo, block_hi):
+            s, u, r = S[j], U[j], R[j]
+            walker_readout_ws(s, u, p, r, ws)
+            for k in range(N_OBS):
+                O[j, k] = r[k]
+            env_outputs_row(s, r, A[j], before[j, 0], before[j, 1], time[j], start_x[j], True, c, p, dt, F[:, j],
+                            B[:, j], I[:, j], P[j])
 
 
 @njit(nogil=True, cache=True, _nrt=False)

@@ -48,6 +48,7 @@ from biped_envs.models.params import (
     SIN_SLOPE,
     SLOPE,
 )
+from biped_envs.models.trig import sincos
 
 # Layout of the integrated state vector.
 TH_ST = 0  # stance (front) leg angle
@@ -96,27 +97,39 @@ def _leg_dynamics_sc(s1, c1, s2, c2, dth1, dth2, p):
 @njit(cache=True, inline='always')
 def leg_dynamics(th1, th2, dth1, dth2, p):
     """Mass matrix entries, and the bias vector c + G, of the two-leg system (module docstring)."""
-    return _leg_dynamics_sc(math.sin(th1), math.cos(th1), math.sin(th2), math.cos(th2), dth1, dth2, p)
+    s1, c1 = sincos(th1)
+    s2, c2 = sincos(th2)
+    return _leg_dynamics_sc(s1, c1, s2, c2, dth1, dth2, p)
+
+
+@njit(cache=True, inline='always')
+def accelerations(s1, c1, s2, c2, dth1, dth2, u_hip, u_ankle, push_x, push_y, p):
+    """The single-support leg accelerations from scalars only: the sines and cosines of the leg angles, the rates
+    and the inputs. The block kernels (``models.lanes``) call it in their loops over walkers, the array versions
+    below on one walker: the same operations either way."""
+    m11, m12, m22, bias1, bias2 = _leg_dynamics_sc(s1, c1, s2, c2, dth1, dth2, p)
+    L = p[LEG_LENGTH]
+    push1 = L * (c1 * push_x - s1 * push_y)
+    q1 = u_ankle - u_hip + push1 - bias1
+    q2 = u_hip - bias2
+    det = m11 * m22 - m12 * m12
+    return (m22 * q1 - m12 * q2) / det, (m11 * q2 - m12 * q1) / det
 
 
 @njit(cache=True, inline='always')
 def single_support_accel_sc(x, u, p, s1, c1, s2, c2):
     """``single_support_accel`` from the sines and cosines of the leg angles (the kernels share them with the
     ground reaction and the guards)."""
-    m11, m12, m22, bias1, bias2 = _leg_dynamics_sc(s1, c1, s2, c2, x[DTH_ST], x[DTH_SW], p)
-    L = p[LEG_LENGTH]
-    push1 = L * (c1 * u[U_PUSH_X] - s1 * u[U_PUSH_Y])
-    q1 = u[U_STANCE_ANKLE] - u[U_HIP] + push1 - bias1
-    q2 = u[U_HIP] - bias2
-    det = m11 * m22 - m12 * m12
-    return (m22 * q1 - m12 * q2) / det, (m11 * q2 - m12 * q1) / det
+    return accelerations(s1, c1, s2, c2, x[DTH_ST], x[DTH_SW], u[U_HIP], u[U_STANCE_ANKLE], u[U_PUSH_X],
+                         u[U_PUSH_Y], p)
 
 
 @njit(cache=True, inline='always')
 def single_support_accel(x, u, p):
     """Leg angular accelerations in single support under the inputs ``u``."""
-    th1, th2 = x[TH_ST], x[TH_SW]
-    return single_support_accel_sc(x, u, p, math.sin(th1), math.cos(th1), math.sin(th2), math.cos(th2))
+    s1, c1 = sincos(x[TH_ST])
+    s2, c2 = sincos(x[TH_SW])
+    return single_support_accel_sc(x, u, p, s1, c1, s2, c2)
 
 
 @njit(cache=True, inline='always')
@@ -137,24 +150,32 @@ def mass_accelerations_sc(s1, c1, s2, c2, dth1, dth2, ddth1, ddth2, p):
 @njit(cache=True, inline='always')
 def mass_accelerations(th1, th2, dth1, dth2, ddth1, ddth2, p):
     """Σ m_i a_i of the three point masses (slope frame), the total rate of change of linear momentum."""
-    return mass_accelerations_sc(math.sin(th1), math.cos(th1), math.sin(th2), math.cos(th2), dth1, dth2, ddth1,
-                                 ddth2, p)
+    s1, c1 = sincos(th1)
+    s2, c2 = sincos(th2)
+    return mass_accelerations_sc(s1, c1, s2, c2, dth1, dth2, ddth1, ddth2, p)
+
+
+@njit(cache=True, inline='always')
+def reaction(s1, c1, s2, c2, dth1, dth2, dd1, dd2, push_x, push_y, p):
+    """The single-support ground reaction from scalars only (as ``accelerations``)."""
+    fx, fy = mass_accelerations_sc(s1, c1, s2, c2, dth1, dth2, dd1, dd2, p)
+    gx, gy = _gravity_vector(p)
+    mtot = p[HIP_MASS] + 2.0 * p[LEG_MASS]
+    return fx - mtot * gx - push_x, fy - mtot * gy - push_y
 
 
 @njit(cache=True, inline='always')
 def single_support_reaction_sc(x, u, p, s1, c1, s2, c2, dd1, dd2):
     """``single_support_reaction`` from the sines and cosines of the leg angles and the accelerations."""
-    fx, fy = mass_accelerations_sc(s1, c1, s2, c2, x[DTH_ST], x[DTH_SW], dd1, dd2, p)
-    gx, gy = _gravity_vector(p)
-    mtot = p[HIP_MASS] + 2.0 * p[LEG_MASS]
-    return fx - mtot * gx - u[U_PUSH_X], fy - mtot * gy - u[U_PUSH_Y]
+    return reaction(s1, c1, s2, c2, x[DTH_ST], x[DTH_SW], dd1, dd2, u[U_PUSH_X], u[U_PUSH_Y], p)
 
 
 @njit(cache=True, inline='always')
 def single_support_reaction(x, u, p):
     """Ground reaction on the stance foot ``(F_x, F_y)`` in single support (Newton: Σ m a = F + F_push + m g)."""
     th1, th2 = x[TH_ST], x[TH_SW]
-    s1, c1, s2, c2 = math.sin(th1), math.cos(th1), math.sin(th2), math.cos(th2)
+    s1, c1 = sincos(th1)
+    s2, c2 = sincos(th2)
     dd1, dd2 = single_support_accel_sc(x, u, p, s1, c1, s2, c2)
     return single_support_reaction_sc(x, u, p, s1, c1, s2, c2, dd1, dd2)
 
@@ -167,7 +188,14 @@ def single_support_rates(x, u, dd1, dd2, dx):
     dx[TH_SW] = x[DTH_SW]
     dx[DTH_ST] = dd1
     dx[DTH_SW] = dd2
-    dx[WORK] = max(0.0, u[U_STANCE_ANKLE] * x[DTH_ST]) + max(0.0, u[U_HIP] * (x[DTH_SW] - x[DTH_ST]))
+    dx[WORK] = positive_power(x[DTH_ST], x[DTH_SW], u[U_HIP], u[U_STANCE_ANKLE])
+
+
+@njit(cache=True, inline='always')
+def positive_power(dth1, dth2, u_hip, u_ankle):
+    """The rate of the positive actuator work in single support (ankle and hip, each counted only while it
+    does work)."""
+    return max(0.0, u_ankle * dth1) + max(0.0, u_hip * (dth2 - dth1))
 
 
 @njit(cache=True, inline='always')
@@ -199,7 +227,8 @@ def push_off_solve_in(x, u, p, kkt, rhs):
     L = p[LEG_LENGTH]
     lt = p[FOOT_TOE]
     k = p[BAUMGARTE]
-    s1, c1, s2, c2 = math.sin(th1), math.cos(th1), math.sin(th2), math.cos(th2)
+    s1, c1 = sincos(th1)
+    s2, c2 = sincos(th2)
     m11, m12, m22, bias1, bias2 = _leg_dynamics_sc(s1, c1, s2, c2, dth1, dth2, p)
     sb, cb = math.sin(beta), math.cos(beta)
     kkt[:, :] = 0.0
@@ -322,7 +351,8 @@ def _impact_momenta(th1, th2, dth1, dth2, p):
     """
     mh, m, L, a = p[HIP_MASS], p[LEG_MASS], p[LEG_LENGTH], p[LEG_COM]
     b = L - a
-    s1, c1, s2, c2 = math.sin(th1), math.cos(th1), math.sin(th2), math.cos(th2)
+    s1, c1 = sincos(th1)
+    s2, c2 = sincos(th2)
     hx, hy = L * s1, L * c1
     vhx, vhy = L * c1 * dth1, -L * s1 * dth1
     p1x, p1y = a * s1, a * c1
@@ -378,7 +408,8 @@ def centre_of_mass_x(th1, th2, p):
     """Horizontal (along-ground) position of the centre of mass relative to the stance ankle."""
     mh, m, L, a = p[HIP_MASS], p[LEG_MASS], p[LEG_LENGTH], p[LEG_COM]
     b = L - a
-    s1, s2 = math.sin(th1), math.sin(th2)
+    s1, _ = sincos(th1)
+    s2, _ = sincos(th2)
     return ((mh + m) * L * s1 + m * a * s1 - m * b * s2) / (mh + 2.0 * m)
 
 

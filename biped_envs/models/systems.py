@@ -35,6 +35,7 @@ from biped_envs.models.compass_gait import (
 from biped_envs.models.params import FOOT_HEEL, FOOT_TOE, FRICTION, GRAVITY, HIP_MASS, LEG_MASS, RW_SPOKES
 from biped_envs.models.rimless_wheel import rimless_wheel_rhs
 from biped_envs.models.simplest_walker import simplest_walker_rhs
+from biped_envs.models.trig import sincos
 
 SINGLE_SUPPORT = 0
 PUSH_OFF = 1
@@ -101,8 +102,9 @@ def rhs_in(system, x, u, p, dx, mat, vec):
     """``rhs`` on the hot path: only the active entries of ``dx`` are written, and the four-bar's KKT solve uses
     the scratch ``mat`` (5 × 5) and ``vec`` (5) instead of allocating."""
     if system == SINGLE_SUPPORT:
-        th1, th2 = x[TH_ST], x[TH_SW]
-        dd1, dd2 = single_support_accel_sc(x, u, p, math.sin(th1), math.cos(th1), math.sin(th2), math.cos(th2))
+        s1, c1 = sincos(x[TH_ST])
+        s2, c2 = sincos(x[TH_SW])
+        dd1, dd2 = single_support_accel_sc(x, u, p, s1, c1, s2, c2)
         single_support_rates(x, u, dd1, dd2, dx)
     elif system == PUSH_OFF:
         dd1, dd2, ddb, _, _ = push_off_solve_in(x, u, p, mat, vec)
@@ -119,7 +121,8 @@ def guards_and_rhs(system, x, u, p, g, dx, mat, vec):
     accelerations (the ground reactions do), so the two share them, and the sines and cosines."""
     if system == SINGLE_SUPPORT:
         th1, th2 = x[TH_ST], x[TH_SW]
-        s1, c1, s2, c2 = math.sin(th1), math.cos(th1), math.sin(th2), math.cos(th2)
+        s1, c1 = sincos(th1)
+        s2, c2 = sincos(th2)
         dd1, dd2 = single_support_accel_sc(x, u, p, s1, c1, s2, c2)
         single_support_rates(x, u, dd1, dd2, dx)
         g[HEEL_STRIKE] = -(th1 + th2)
@@ -147,7 +150,7 @@ def guard_value(system, index, x, u, p, g, mat, vec):
             return -(th1 + th2)
         if index == BACK_LANDING:
             return th1 + th2
-        return math.cos(th1)
+        return sincos(th1)[1]
     guards_in(system, x, u, p, g, mat, vec)
     return g[index]
 
@@ -184,7 +187,7 @@ def guards_in(system, x, u, p, g, mat, vec):
     if system == SINGLE_SUPPORT:
         g[HEEL_STRIKE] = -(th1 + th2)
         g[BACK_LANDING] = th1 + th2
-        g[HIP_GROUND] = math.cos(th1)
+        g[HIP_GROUND] = sincos(th1)[1]
         fx, fy = single_support_reaction(x, u, p)
         _contact_guards(fx, fy, u[U_STANCE_ANKLE], p, g, LIFT_OFF)
     elif system == PUSH_OFF:

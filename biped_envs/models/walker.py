@@ -26,7 +26,6 @@ The walker's complete state is one float array (``N_WALKER``), so a batch of wal
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from numba import njit
@@ -60,6 +59,7 @@ from biped_envs.models.integrator import (
 )
 from biped_envs.models.params import FOOT_HEEL, FOOT_TOE, FRICTION, LEG_LENGTH
 from biped_envs.models import systems as sy
+from biped_envs.models.trig import sincos
 
 # Phases.
 SINGLE = 0
@@ -119,7 +119,7 @@ def come_to_rest(s):
 def _swap_legs(s, p):
     """Make the swing leg the stance leg (the configuration is unchanged; the stance ankle moves)."""
     L = p[LEG_LENGTH]
-    s[STANCE_X] += L * (math.sin(s[TH_ST]) - math.sin(s[TH_SW]))
+    s[STANCE_X] += L * (sincos(s[TH_ST])[0] - sincos(s[TH_SW])[0])
     th1, dth1 = s[TH_ST], s[DTH_ST]
     s[TH_ST], s[DTH_ST] = s[TH_SW], s[DTH_SW]
     s[TH_SW], s[DTH_SW] = th1, dth1
@@ -165,7 +165,7 @@ def _back_landing(s, p):
 @njit(cache=True)
 def _rear_ankle_x(s, p):
     L = p[LEG_LENGTH]
-    return L * (math.sin(s[TH_ST]) - math.sin(s[TH_SW]))
+    return L * (sincos(s[TH_ST])[0] - sincos(s[TH_SW])[0])
 
 
 @njit(cache=True, _nrt=False)
