@@ -11,7 +11,7 @@ import pytest
 
 import biped_envs  # noqa: F401
 import rule_baselines
-from biped_envs.models import lanes
+from biped_envs.models import batch, lanes
 from biped_envs.models import walker as wk
 from biped_envs.models.compass_gait import N_INPUT, U_HIP, U_PUSH_X, U_STANCE_ANKLE, U_TRAILING_ANKLE
 from biped_envs.models.integrator import new_workspace
@@ -120,3 +120,28 @@ def test_a_walker_that_diverges_in_a_block_is_left_to_walker_step():
     _step_alone(alone, U, p, 0.01, 0.01)
     assert _step_blocks(side_by_side, U, p, 0.01, 0.01) == 0
     assert np.array_equal(alone, side_by_side, equal_nan=True)
+
+
+@njit(cache=True)
+def _readouts_both_ways(S, U, p, dt, max_substep, from_lanes, alone):
+    ws, W = new_workspace(), lanes.new_block()
+    for lo in range(0, S.shape[0], lanes.LANES):
+        hi = min(lo + lanes.LANES, S.shape[0])
+        lanes.step_rows(S, U, lo, hi, p, dt, max_substep, ws, W)
+        for j in range(lo, hi):
+            batch.walker_readout_ws(S[j], U[j], p, alone[j], ws)
+            lane = lanes.lane_of_row(W, j - lo)
+            if lane >= 0:
+                sin_st, cos_st, normal_force = lanes.lane_end_state(W, lane)
+                batch.single_support_readout(S[j], U[j], p, from_lanes[j], sin_st, cos_st, normal_force)
+            else:
+                batch.walker_readout_ws(S[j], U[j], p, from_lanes[j], ws)
+
+
+def test_the_readout_from_a_block_is_the_readout_of_the_walker_bit_for_bit(recorded_batch):
+    S, U = recorded_batch
+    S = S.copy()
+    from_lanes, alone = np.full((len(S), batch.N_READOUT), np.nan), np.empty((len(S), batch.N_READOUT))
+    _readouts_both_ways(S, U, CompassGaitParams().as_array(), 0.01, 0.01, from_lanes, alone)
+    assert np.array_equal(from_lanes, alone)
+    assert 0.0 < alone[:, batch.ZMP_IN_SUPPORT].mean() < 1.0  # both sides of the foot's edge occur

@@ -40,7 +40,7 @@ from numba import config, njit
 
 from biped_envs.models import walker as wk
 from biped_envs.models.integrator import new_workspace
-from biped_envs.models.lanes import LANES, new_block, step_rows
+from biped_envs.models.lanes import LANES, lane_end_state, lane_of_row, new_block, step_rows
 from biped_envs.models.compass_gait import (
     BETA,
     DBETA,
@@ -76,6 +76,21 @@ def walker_readout(s, u, p, out):
 @njit(cache=True, _nrt=False)
 def walker_readout_ws(s, u, p, out, ws):
     """``walker_readout`` with the scratch ``ws`` (``integrator.new_workspace``)."""
+    sin_st, cos_st = sincos(s[TH_ST])
+    zmp, inside = wk.contact_summary_ws(s, u, p, ws)
+    _fill_readout(s, p, sin_st, cos_st, zmp, inside, out)
+
+
+@njit(cache=True, _nrt=False)
+def single_support_readout(s, u, p, out, sin_st, cos_st, normal_force):
+    """``walker_readout`` of a walker in single support from the sine and cosine of its stance angle and its stance
+    foot's normal force, as ``lanes.step_block`` leaves them: the same numbers without computing them again."""
+    zmp, inside = wk.single_support_zmp(normal_force, u[U_STANCE_ANKLE], p)
+    _fill_readout(s, p, sin_st, cos_st, zmp, inside, out)
+
+
+@njit(cache=True, inline='always')
+def _fill_readout(s, p, sin_st, cos_st, zmp, inside, out):
     mode = s[wk.MODE]
     out[0] = s[TH_ST]
     out[1] = s[TH_SW]
@@ -86,10 +101,8 @@ def walker_readout_ws(s, u, p, out, ws):
     out[6] = 1.0 if mode == wk.REST or mode == wk.PUSH_OFF else 0.0
     out[7] = 1.0 if mode == wk.PUSH_OFF else 0.0
     L = p[LEG_LENGTH]
-    sin_st, cos_st = sincos(s[TH_ST])
     out[HIP_X] = s[wk.STANCE_X] + L * sin_st
     out[HIP_VX] = L * cos_st * s[DTH_ST]
-    zmp, inside = wk.contact_summary_ws(s, u, p, ws)
     out[ZMP] = zmp
     out[ZMP_IN_SUPPORT] = 1.0 if inside else 0.0
 
@@ -231,6 +244,9 @@ CHUNKS_PER_THREAD = 4
 CHOOSE_THREADS = True  # False: always the pool above PARALLEL_MIN_ROWS (the benchmarks that time the pool itself)
 TRIAL_BLOCK = 8  # consecutive calls each way in a trial, twice each way
 CALLS_PER_TRIAL = 2000  # a trial every so many calls, so that the choice follows the machine's load
+# The pool must be this much faster to be chosen: it keeps every core busy (1.6-1.8 cores for a 1.0-1.1x gain at
+# 4096 rows here, ``python -m bench.micro``), cores the caller's own work (a learner's network) may want.
+POOL_MARGIN = 0.1
 
 
 class _ThreadChoice:
@@ -238,7 +254,7 @@ class _ThreadChoice:
 
     A trial runs blocks of ``TRIAL_BLOCK`` calls each way, alternately, and times each call from its start to the
     start of the next one: what a step of the caller's loop costs with the kernel run that way, including whatever
-    the way costs the caller's own work in between. The lower median wins."""
+    the way costs the caller's own work in between. The pool is chosen if its median is ``POOL_MARGIN`` lower."""
 
     def __init__(self) -> None:
         self.calls = 0
@@ -253,7 +269,8 @@ class _ThreadChoice:
             self.periods[way].append(now - start)
             self.last = None
             if len(self.periods[0]) + len(self.periods[1]) == 4 * TRIAL_BLOCK:
-                self.pooled = float(np.median(self.periods[1])) < float(np.median(self.periods[0]))
+                serial_period, pooled_period = (float(np.median(periods)) for periods in self.periods)
+                self.pooled = pooled_period < (1.0 - POOL_MARGIN) * serial_period
                 self.periods = ([], [])
         # Call 0 is not timed: it may compile the kernel.
         phase = (self.calls - 1) % CALLS_PER_TRIAL if self.calls else -1
@@ -424,7 +441,12 @@ def _step_env_rows_ws(lo, hi, S, U, R, O, A, push, scale, before, time, start_x,
         step_rows(S, U, block_lo, block_hi, p, dt, max_substep, ws, W)
         for j in range(block_lo, block_hi):
             s, u, r = S[j], U[j], R[j]
-            walker_readout_ws(s, u, p, r, ws)
+            lane = lane_of_row(W, j - block_lo)
+            if lane >= 0:
+                sin_st, cos_st, normal_force = lane_end_state(W, lane)
+                single_support_readout(s, u, p, r, sin_st, cos_st, normal_force)
+            else:
+                walker_readout_ws(s, u, p, r, ws)
             for k in range(N_OBS):
                 O[j, k] = r[k]
             env_outputs_row(s, r, A[j], before[j, 0], before[j, 1], time[j], start_x[j], True, c, p, dt, F[:, j],

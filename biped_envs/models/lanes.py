@@ -56,11 +56,13 @@ _STAGE = 13  # ... at the current stage; at the end, the state after the step
 _INPUT = 14  # the inputs (``N_INPUT`` rows)
 _GUARDS_START = 15  # the single-support guards at the start
 _GUARDS_END = 16  # ... at the end
-_BOOK = 17  # row 0: which row of the batch a lane holds; row 1: whether the row at that offset is done
+_BOOK = 17  # the lanes' bookkeeping (rows below)
 _N_SLABS = 18
-_SLAB_ROWS = max(N_SINGLE_GUARDS, N_INPUT, len(SINGLE_SUPPORT_ACTIVE))
-_LANE_ROW = 0
-_DONE = 1
+_SIN_ST = N_SINGLE_GUARDS  # the guard slabs' next row: sin θ_st, for the readout (``lane_end_state``)
+_SLAB_ROWS = max(N_SINGLE_GUARDS + 1, N_INPUT, len(SINGLE_SUPPORT_ACTIVE))
+_LANE_ROW = 0  # which row of the batch a lane holds
+_DONE = 1  # at a row's offset in the block: 1.0 if the block stepped it
+_ROW_LANE = 2  # ... the lane that did (−1.0 if none)
 
 # Lane row k holds state entry SINGLE_SUPPORT_ACTIVE[k]: θ_st, θ_sw, θ̇_st, θ̇_sw, work.
 _TH1, _TH2, _DTH1, _DTH2, _WORK = range(5)
@@ -124,6 +126,7 @@ def _guards_lanes(W, Y, G, n, p):
         G[4, l] = mu * fy - abs(fx)  # SLIP
         G[5, l] = toe * fy + u_ankle  # ZMP_TOE
         G[6, l] = heel * fy - u_ankle  # ZMP_HEEL
+        G[_SIN_ST, l] = s1
 
 
 @njit(cache=True, error_model='numpy', _nrt=False)
@@ -215,6 +218,7 @@ def step_block(S, U, lo, hi, p, dt, max_substep, W):
     n = 0
     for j in range(lo, hi):
         book[_DONE, j - lo] = 0.0
+        book[_ROW_LANE, j - lo] = -1.0
         if _eligible(S[j], dt, max_substep):
             for k in range(5):
                 X[k, n] = S[j, SINGLE_SUPPORT_ACTIVE[k]]
@@ -248,6 +252,21 @@ def step_block(S, U, lo, hi, p, dt, max_substep, W):
         s[wk.HEEL_STRUCK] = 0.0
         s[wk.SLIPPED] = 0.0
         book[_DONE, j - lo] = 1.0
+        book[_ROW_LANE, j - lo] = l
+
+
+@njit(cache=True, inline='always')
+def lane_of_row(W, offset):
+    """The lane that stepped the block's row at ``offset`` in the last ``step_block``, −1 if none did."""
+    return int(W[_BOOK, _ROW_LANE, offset])
+
+
+@njit(cache=True, inline='always')
+def lane_end_state(W, lane):
+    """(sin θ_st, cos θ_st, stance foot's normal force) of a lane's walker after the step: what its readout needs,
+    computed by the guards at the end of the step (the same operations as ``walker.contact_summary``'s)."""
+    G = W[_GUARDS_END]
+    return G[_SIN_ST, lane], G[2, lane], G[3, lane]
 
 
 @njit(cache=True, _nrt=False)

@@ -277,6 +277,15 @@ def walker_step_ws(s, u, p, dt, max_substep, ws):
         _apply_event(s, system, event, p)
 
 
+@njit(cache=True, inline='always')
+def single_support_zmp(normal_force, ankle_torque, p):
+    """(ZMP relative to the stance ankle, inside the foot) in single support from the stance foot's normal force."""
+    if normal_force <= 0.0:
+        return 0.0, False
+    z = -ankle_torque / normal_force
+    return z, -p[FOOT_HEEL] <= z <= p[FOOT_TOE]
+
+
 @njit(cache=True)
 def contact_summary(s, u, p):
     """(ZMP relative to the stance ankle, ZMP inside the support polygon) at the walker's current state.
@@ -296,10 +305,7 @@ def contact_summary_ws(s, u, p, ws):
     tau_front = u[U_STANCE_ANKLE]
     if mode == SINGLE:
         _, fy = single_support_reaction(s, u, p)
-        if fy <= 0.0:
-            return 0.0, False
-        z = -tau_front / fy
-        return z, -heel <= z <= toe
+        return single_support_zmp(fy, tau_front, p)
     if mode == PUSH_OFF:
         dd1, dd2, _, toe_x, toe_y = push_off_solve_in(s, u, p, ws[WS_MAT:WS_MAT + 5, :5], ws[WS_VEC, :5])
         _, ffy, _, ty = push_off_reactions_from(s, u, p, dd1, dd2, toe_x, toe_y)
