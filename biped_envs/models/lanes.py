@@ -15,6 +15,8 @@ operations are those of ``integrator._rk8_active`` and ``systems.guards_and_rhs`
 so each walker's numbers are bit for bit those of ``walker_step`` (``tests/test_lanes.py``): the single env and the
 batch still compute one trajectory, and a change to the single-support dynamics in ``compass_gait`` reaches both,
 since both call its ``accelerations``, ``reaction`` and ``positive_power``, and the integrator's coefficient table.
+The guards at the end of the step leave the sine and cosine of the stance angle and the stance foot's normal force,
+which the batch's readout takes instead of computing them again (``lane_end_state``).
 """
 
 from __future__ import annotations
@@ -48,7 +50,7 @@ from biped_envs.models.params import FOOT_HEEL, FOOT_TOE, FRICTION
 from biped_envs.models.systems import LIFT_OFF, N_SINGLE_GUARDS, SINGLE_SUPPORT_ACTIVE
 from biped_envs.models.trig import sincos
 
-LANES = 64  # walkers per block: long loops for the vector units, a workspace (63 KiB) that stays in L2
+LANES = 64  # walkers per block: long loops for the vector units, a workspace (72 KiB) that stays in L2
 
 # Slabs of the block workspace (``new_block``), each ``_SLAB_ROWS × LANES``: the stage derivatives first.
 _STATE = 12  # the five active entries at the start of the step
