@@ -34,19 +34,10 @@ import numpy as np
 import biped_envs  # noqa: F401  (registers the envs)
 from biped_envs.envs.compass_gait import MAX_SUBSTEP
 from biped_envs.models import batch
-from biped_envs.models import walker as wk
-from numba import config, njit
+from numba import config
 
 WALK = "biped_envs/CompassGaitWalk-v0"
 ACTION_SCALE = 0.3
-
-
-@njit(cache=True)
-def _step_rows_one_by_one(S, U, p, dt, max_substep):
-    """``batch._step_rows`` without the side-by-side blocks (``models.lanes``): ``walker_step`` on each row."""
-    ws = wk.new_workspace()
-    for j in range(S.shape[0]):
-        wk.walker_step_ws(S[j], U[j], p, dt, max_substep, ws)
 
 
 def _record(env, actions, steps: int):
@@ -111,7 +102,7 @@ def main() -> None:
     def one_by_one_kernel():
         for S, U in zip(states, inputs):
             np.copyto(work, S)
-            _step_rows_one_by_one(work, U, p, dt, MAX_SUBSTEP)
+            batch._step_rows_one_by_one(work, U, p, dt, MAX_SUBSTEP)
 
     def pooled_kernel():
         for S, U in zip(states, inputs):
@@ -147,7 +138,6 @@ def main() -> None:
     def pooled_env_kernel_at(chunks: int) -> tuple[float, float, float]:
         """(wall, process CPU, run-queue wait) of the pooled env-step kernel, best pass by wall."""
         batch.CHUNKS_PER_THREAD = chunks
-        batch.CHOOSE_THREADS = False
         results = []
         for _ in range(args.repeats):
             w0, c0, q0 = time.perf_counter(), time.process_time(), _run_queue_wait()

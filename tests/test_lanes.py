@@ -13,7 +13,7 @@ import biped_envs  # noqa: F401
 import rule_baselines
 from biped_envs.models import batch, lanes
 from biped_envs.models import walker as wk
-from biped_envs.models.compass_gait import N_INPUT, U_HIP, U_PUSH_X, U_STANCE_ANKLE, U_TRAILING_ANKLE
+from biped_envs.models.compass_gait import U_HIP, U_STANCE_ANKLE
 from biped_envs.models.integrator import new_workspace
 from biped_envs.models.params import CompassGaitParams
 from biped_envs.models.trig import sincos
@@ -50,24 +50,15 @@ def test_sincos_of_a_non_finite_or_huge_angle_is_nan():
 
 
 @njit(cache=True)
-def _step_alone(S, U, p, dt, max_substep):
-    ws = new_workspace()
-    for j in range(S.shape[0]):
-        wk.walker_step_ws(S[j], U[j], p, dt, max_substep, ws)
-
-
-@njit(cache=True)
 def _step_blocks(S, U, p, dt, max_substep):
+    """``batch._step_rows``, counting the rows the blocks stepped side by side."""
     ws, W = new_workspace(), lanes.new_block()
     done = 0
     for lo in range(0, S.shape[0], lanes.LANES):
         hi = min(lo + lanes.LANES, S.shape[0])
-        lanes.step_block(S, U, lo, hi, p, dt, max_substep, W)
+        lanes.step_rows(S, U, lo, hi, p, dt, max_substep, ws, W)
         for j in range(lo, hi):
-            if W[lanes._BOOK, lanes._DONE, j - lo] == 0.0:
-                wk.walker_step_ws(S[j], U[j], p, dt, max_substep, ws)
-            else:
-                done += 1
+            done += lanes.lane_of_row(W, j - lo) >= 0
     return done
 
 
@@ -100,7 +91,7 @@ def test_walkers_stepped_side_by_side_are_those_stepped_alone_bit_for_bit(dt, ma
     S, U = recorded_batch
     p = CompassGaitParams().as_array()
     alone, side_by_side = S.copy(), S.copy()
-    _step_alone(alone, U, p, dt, max_substep)
+    batch._step_rows_one_by_one(alone, U, p, dt, max_substep)
     done = _step_blocks(side_by_side, U, p, dt, max_substep)
     assert np.array_equal(alone, side_by_side, equal_nan=True)
     single = S[:, wk.MODE] == wk.SINGLE
@@ -117,7 +108,7 @@ def test_a_walker_that_diverges_in_a_block_is_left_to_walker_step():
     p = CompassGaitParams().as_array()
     U[:, U_HIP] = U[:, U_STANCE_ANKLE] = 1e300  # overflow within the step
     alone, side_by_side = S.copy(), S.copy()
-    _step_alone(alone, U, p, 0.01, 0.01)
+    batch._step_rows_one_by_one(alone, U, p, 0.01, 0.01)
     assert _step_blocks(side_by_side, U, p, 0.01, 0.01) == 0
     assert np.array_equal(alone, side_by_side, equal_nan=True)
 
@@ -130,12 +121,7 @@ def _readouts_both_ways(S, U, p, dt, max_substep, from_lanes, alone):
         lanes.step_rows(S, U, lo, hi, p, dt, max_substep, ws, W)
         for j in range(lo, hi):
             batch.walker_readout_ws(S[j], U[j], p, alone[j], ws)
-            lane = lanes.lane_of_row(W, j - lo)
-            if lane >= 0:
-                sin_st, cos_st, normal_force = lanes.lane_end_state(W, lane)
-                batch.single_support_readout(S[j], U[j], p, from_lanes[j], sin_st, cos_st, normal_force)
-            else:
-                batch.walker_readout_ws(S[j], U[j], p, from_lanes[j], ws)
+            batch._readout_after_block(W, j - lo, S[j], U[j], p, from_lanes[j], ws)
 
 
 def test_the_readout_from_a_block_is_the_readout_of_the_walker_bit_for_bit(recorded_batch):

@@ -39,8 +39,6 @@ import numpy as np
 from numba import config, njit
 
 from biped_envs.models import walker as wk
-from biped_envs.models.integrator import new_workspace
-from biped_envs.models.lanes import LANES, lane_end_state, lane_of_row, new_block, step_rows
 from biped_envs.models.compass_gait import (
     BETA,
     DBETA,
@@ -54,9 +52,11 @@ from biped_envs.models.compass_gait import (
     U_TRAILING_ANKLE,
     WORK,
 )
+from biped_envs.models.integrator import new_workspace
+from biped_envs.models.lanes import LANES, lane_end_state, lane_of_row, new_block, step_rows
 from biped_envs.models.params import LEG_LENGTH
-from biped_envs.models.trig import sincos
 from biped_envs.models.rewards import K_WEIGHT_LENGTH, kernel_is_success, kernel_reward_terms
+from biped_envs.models.trig import sincos
 
 # Columns of the readout: the observation first.
 N_OBS = 8
@@ -87,6 +87,18 @@ def single_support_readout(s, u, p, out, sin_st, cos_st, normal_force):
     foot's normal force, as ``lanes.step_block`` leaves them: the same numbers without computing them again."""
     zmp, inside = wk.single_support_zmp(normal_force, u[U_STANCE_ANKLE], p)
     _fill_readout(s, p, sin_st, cos_st, zmp, inside, out)
+
+
+@njit(cache=True, inline='always')
+def _readout_after_block(W, offset, s, u, p, out, ws):
+    """``walker_readout_ws`` of the row at ``offset`` in the block ``lanes.step_rows`` just stepped in ``W``:
+    from the block's own end-of-step values where a lane stepped it."""
+    lane = lane_of_row(W, offset)
+    if lane >= 0:
+        sin_st, cos_st, normal_force = lane_end_state(W, lane)
+        single_support_readout(s, u, p, out, sin_st, cos_st, normal_force)
+    else:
+        walker_readout_ws(s, u, p, out, ws)
 
 
 @njit(cache=True, inline='always')
@@ -395,6 +407,15 @@ def _step_rows_ws(S, U, p, dt, max_substep, ws, W):
 
 
 @njit(nogil=True, cache=True)
+def _step_rows_one_by_one(S, U, p, dt, max_substep):
+    """``_step_rows`` without the side-by-side blocks: ``walker_step`` on each row. The reference the blocks must
+    equal bit for bit (tests/test_lanes.py) and the baseline of their speed-up (``bench.micro``)."""
+    ws = new_workspace()
+    for j in range(S.shape[0]):
+        wk.walker_step_ws(S[j], U[j], p, dt, max_substep, ws)
+
+
+@njit(nogil=True, cache=True)
 def _step_read_rows(S, U, R, p, dt, max_substep):
     _step_read_rows_ws(S, U, R, p, dt, max_substep, new_workspace(), new_block())
 
@@ -405,7 +426,7 @@ def _step_read_rows_ws(S, U, R, p, dt, max_substep, ws, W):
         hi = min(lo + LANES, S.shape[0])
         step_rows(S, U, lo, hi, p, dt, max_substep, ws, W)
         for i in range(lo, hi):
-            walker_readout_ws(S[i], U[i], p, R[i], ws)
+            _readout_after_block(W, i - lo, S[i], U[i], p, R[i], ws)
 
 
 @njit(nogil=True, cache=True)
@@ -441,12 +462,7 @@ def _step_env_rows_ws(lo, hi, S, U, R, O, A, push, scale, before, time, start_x,
         step_rows(S, U, block_lo, block_hi, p, dt, max_substep, ws, W)
         for j in range(block_lo, block_hi):
             s, u, r = S[j], U[j], R[j]
-            lane = lane_of_row(W, j - block_lo)
-            if lane >= 0:
-                sin_st, cos_st, normal_force = lane_end_state(W, lane)
-                single_support_readout(s, u, p, r, sin_st, cos_st, normal_force)
-            else:
-                walker_readout_ws(s, u, p, r, ws)
+            _readout_after_block(W, j - block_lo, s, u, p, r, ws)
             for k in range(N_OBS):
                 O[j, k] = r[k]
             env_outputs_row(s, r, A[j], before[j, 0], before[j, 1], time[j], start_x[j], True, c, p, dt, F[:, j],

@@ -212,6 +212,12 @@ def _locate_crossing(system, index, x0, u, p, h, g_start, g_end, ws):
     return tau
 
 
+@njit(cache=True, inline='always')
+def n_substeps(duration, max_substep):
+    """The number of equal substeps no longer than ``max_substep`` that ``duration`` is cut into."""
+    return max(1, int(math.ceil(duration / max_substep - 1e-9)))
+
+
 @njit(cache=True)
 def integrate(system, x, u, p, duration, max_substep, out):
     """Integrate ``system`` from ``x`` for ``duration`` or until the first event.
@@ -242,7 +248,7 @@ def integrate_prepared(system, x, u, p, duration, max_substep, out, ws):
     if duration <= 0.0:
         _copy(x0, out, n)
         return 0.0, NO_EVENT
-    n_sub = max(1, int(math.ceil(duration / max_substep - 1e-9)))
+    n_sub = n_substeps(duration, max_substep)
     h = duration / n_sub
     t = 0.0
     for sub in range(n_sub):

@@ -45,9 +45,19 @@ from biped_envs.models.compass_gait import (
     positive_power,
     reaction,
 )
-from biped_envs.models.integrator import _A, _B
+from biped_envs.models.integrator import _A, _B, n_substeps
 from biped_envs.models.params import FOOT_HEEL, FOOT_TOE, FRICTION
-from biped_envs.models.systems import LIFT_OFF, N_SINGLE_GUARDS, SINGLE_SUPPORT_ACTIVE
+from biped_envs.models.systems import (
+    BACK_LANDING,
+    HEEL_STRIKE,
+    HIP_GROUND,
+    LIFT_OFF,
+    N_SINGLE_GUARDS,
+    SINGLE_SUPPORT_ACTIVE,
+    SLIP,
+    ZMP_HEEL,
+    ZMP_TOE,
+)
 from biped_envs.models.trig import sincos
 
 LANES = 64  # walkers per block: long loops for the vector units, a workspace (72 KiB) that stays in L2
@@ -63,8 +73,7 @@ _N_SLABS = 18
 _SIN_ST = N_SINGLE_GUARDS  # the guard slabs' next row: sin θ_st, for the readout (``lane_end_state``)
 _SLAB_ROWS = max(N_SINGLE_GUARDS + 1, N_INPUT, len(SINGLE_SUPPORT_ACTIVE))
 _LANE_ROW = 0  # which row of the batch a lane holds
-_DONE = 1  # at a row's offset in the block: 1.0 if the block stepped it
-_ROW_LANE = 2  # ... the lane that did (−1.0 if none)
+_ROW_LANE = 1  # at a row's offset in the block: the lane that stepped it (−1.0 if none did)
 
 # Lane row k holds state entry SINGLE_SUPPORT_ACTIVE[k]: θ_st, θ_sw, θ̇_st, θ̇_sw, work.
 _TH1, _TH2, _DTH1, _DTH2, _WORK = range(5)
@@ -86,6 +95,16 @@ def _dynamics(th1, th2, dth1, dth2, u_hip, u_ankle, push_x, push_y, p):
     return s1, c1, s2, c2, dd1, dd2
 
 
+@njit(cache=True, inline='always')
+def _store_rates(K, l, dth1, dth2, dd1, dd2, u_hip, u_ankle):
+    """Lane ``l`` of the vector field ``K`` (``compass_gait.single_support_rates``)."""
+    K[_TH1, l] = dth1
+    K[_TH2, l] = dth2
+    K[_DTH1, l] = dd1
+    K[_DTH2, l] = dd2
+    K[_WORK, l] = positive_power(dth1, dth2, u_hip, u_ankle)
+
+
 @njit(cache=True, inline='always', error_model='numpy')
 def _rhs_lanes(W, Y, k, n, p):
     """The single-support vector field of the lanes' states ``Y`` into stage ``k`` of the derivatives."""
@@ -96,11 +115,7 @@ def _rhs_lanes(W, Y, k, n, p):
         dth1, dth2 = Y[_DTH1, l], Y[_DTH2, l]
         _, _, _, _, dd1, dd2 = _dynamics(Y[_TH1, l], Y[_TH2, l], dth1, dth2, u_hip, u_ankle, U[U_PUSH_X, l],
                                          U[U_PUSH_Y, l], p)
-        K[_TH1, l] = dth1
-        K[_TH2, l] = dth2
-        K[_DTH1, l] = dd1
-        K[_DTH2, l] = dd2
-        K[_WORK, l] = positive_power(dth1, dth2, u_hip, u_ankle)
+        _store_rates(K, l, dth1, dth2, dd1, dd2, u_hip, u_ankle)
 
 
 @njit(cache=True, inline='always', error_model='numpy')
@@ -115,19 +130,15 @@ def _guards_lanes(W, Y, G, n, p):
         push_x, push_y = U[U_PUSH_X, l], U[U_PUSH_Y, l]
         th1, th2, dth1, dth2 = Y[_TH1, l], Y[_TH2, l], Y[_DTH1, l], Y[_DTH2, l]
         s1, c1, s2, c2, dd1, dd2 = _dynamics(th1, th2, dth1, dth2, u_hip, u_ankle, push_x, push_y, p)
-        K[_TH1, l] = dth1
-        K[_TH2, l] = dth2
-        K[_DTH1, l] = dd1
-        K[_DTH2, l] = dd2
-        K[_WORK, l] = positive_power(dth1, dth2, u_hip, u_ankle)
-        G[0, l] = -(th1 + th2)  # HEEL_STRIKE
-        G[1, l] = th1 + th2  # BACK_LANDING
-        G[2, l] = c1  # HIP_GROUND
+        _store_rates(K, l, dth1, dth2, dd1, dd2, u_hip, u_ankle)
+        G[HEEL_STRIKE, l] = -(th1 + th2)
+        G[BACK_LANDING, l] = th1 + th2
+        G[HIP_GROUND, l] = c1
         fx, fy = reaction(s1, c1, s2, c2, dth1, dth2, dd1, dd2, push_x, push_y, p)
-        G[3, l] = fy  # LIFT_OFF
-        G[4, l] = mu * fy - abs(fx)  # SLIP
-        G[5, l] = toe * fy + u_ankle  # ZMP_TOE
-        G[6, l] = heel * fy - u_ankle  # ZMP_HEEL
+        G[LIFT_OFF, l] = fy
+        G[SLIP, l] = mu * fy - abs(fx)
+        G[ZMP_TOE, l] = toe * fy + u_ankle
+        G[ZMP_HEEL, l] = heel * fy - u_ankle
         G[_SIN_ST, l] = s1
 
 
@@ -204,7 +215,7 @@ def _eligible(s, dt, max_substep):
     """Whether ``walker_step`` would make this step as one plain single-support substep (if no event occurs)."""
     if s[wk.MODE] != wk.SINGLE or not dt > 0.0:
         return False
-    if max(1, int(math.ceil(dt / max_substep - 1e-9))) != 1:
+    if n_substeps(dt, max_substep) != 1:
         return False
     # The entries the phase does not move are carried over, and walker_step's divergence test covers them too.
     return math.isfinite(s[BETA]) and math.isfinite(s[DBETA]) and math.isfinite(s[TOE_X])
@@ -213,13 +224,12 @@ def _eligible(s, dt, max_substep):
 @njit(cache=True, error_model='numpy', _nrt=False)
 def step_block(S, U, lo, hi, p, dt, max_substep, W):
     """Advance the rows ``lo``..``hi`` (at most ``LANES``) of the batch ``S`` under the inputs ``U`` where the
-    step is a plain single-support substep; ``W[_BOOK, _DONE, j - lo]`` says which rows are done (the others are
-    unchanged and still to be stepped by ``walker_step``)."""
+    step is a plain single-support substep; ``lane_of_row`` says which rows are done (the others are unchanged and
+    still to be stepped by ``walker_step``)."""
     book = W[_BOOK]
     X = W[_STATE]
     n = 0
     for j in range(lo, hi):
-        book[_DONE, j - lo] = 0.0
         book[_ROW_LANE, j - lo] = -1.0
         if _eligible(S[j], dt, max_substep):
             for k in range(5):
@@ -253,7 +263,6 @@ def step_block(S, U, lo, hi, p, dt, max_substep, W):
             s[SINGLE_SUPPORT_ACTIVE[k]] = Y[k, l]
         s[wk.HEEL_STRUCK] = 0.0
         s[wk.SLIPPED] = 0.0
-        book[_DONE, j - lo] = 1.0
         book[_ROW_LANE, j - lo] = l
 
 
@@ -268,7 +277,7 @@ def lane_end_state(W, lane):
     """(sin θ_st, cos θ_st, stance foot's normal force) of a lane's walker after the step: what its readout needs,
     computed by the guards at the end of the step (the same operations as ``walker.contact_summary``'s)."""
     G = W[_GUARDS_END]
-    return G[_SIN_ST, lane], G[2, lane], G[3, lane]
+    return G[_SIN_ST, lane], G[HIP_GROUND, lane], G[LIFT_OFF, lane]
 
 
 @njit(cache=True, _nrt=False)
@@ -277,5 +286,5 @@ def step_rows(S, U, lo, hi, p, dt, max_substep, ws, W):
     side by side (``step_block``), the others one by one."""
     step_block(S, U, lo, hi, p, dt, max_substep, W)
     for j in range(lo, hi):
-        if W[_BOOK, _DONE, j - lo] == 0.0:
+        if lane_of_row(W, j - lo) < 0:
             wk.walker_step_ws(S[j], U[j], p, dt, max_substep, ws)

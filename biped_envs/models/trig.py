@@ -7,20 +7,20 @@ algorithm written out (fdlibm, Sun Microsystems 1993, as in glibc and musl): red
 of π/2 with π/2 split in three parts (Cody and Waite), evaluate fdlibm's minimax polynomials of ``__kernel_sin`` and
 ``__kernel_cos`` on [−π/4, π/4], and pick the signs and the swap by the quadrant with selects instead of branches.
 
-Accuracy (``tests/test_trig.py``, 10⁶ angles in [−10, 10] and 10⁵ in [−10⁴, 10⁴]): the absolute error is at most
+Accuracy (``tests/test_lanes.py``, 10⁶ angles in [−10, 10] and 10⁵ in [−10⁴, 10⁴]): the absolute error is at most
 1.2e-16 against the C library, and 84 % of the results are the same double. The three-part reduction is exact
 while the quadrant fits in 20 bits, |x| < 2¹⁹·π ≈ 1.6e6; beyond ``MAX_ANGLE`` the result is NaN rather than a wrong
 number (the walkers' angles are a few radians: a walker whose angle got there has diverged, and its kernels say so).
 A non-finite angle gives NaN, as the C library does.
 
-Every compass-gait kernel takes its leg angles' sines and cosines from here, so that a walker advanced alone and one
-advanced in a block of walkers (``models.lanes``) compute the same numbers.
+The compass gait's single-support dynamics and guards, and the batch's readout, take their leg angles' sines and
+cosines from here, so that a walker advanced alone and one advanced in a block of walkers (``models.lanes``) compute
+the same numbers.
 """
 
 from __future__ import annotations
 
 import numpy as np
-
 from numba import njit
 
 MAX_ANGLE = 1.0e6

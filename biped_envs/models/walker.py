@@ -26,7 +26,6 @@ The walker's complete state is one float array (``N_WALKER``), so a batch of wal
 
 from __future__ import annotations
 
-
 import numpy as np
 from numba import njit
 
