@@ -69,6 +69,14 @@ def _generators(rng: Rng) -> tuple[Sequence[np.random.Generator], bool]:
     return rng, False
 
 
+def uniform_draws(generators: Sequence[np.random.Generator], low: float, high: float, size: int) -> np.ndarray:
+    """``[g.uniform(low, high, size) for g in generators]`` as a ``(len(generators), size)`` array, the same
+    doubles at about half the cost per generator: numpy's ``uniform`` is ``low + (high - low) * random()``, and a
+    batch's autoresets make one such draw per env (tests/test_analytic_envs.py holds them equal bit for bit)."""
+    width = high - low
+    return np.array([g.random(size) for g in generators]).reshape(len(generators), size) * width + low
+
+
 def validated_gait_state(init_state) -> np.ndarray:
     """A start state ``(θ_st, θ_sw, θ̇_st, θ̇_sw)`` as a float array, or a ValueError saying what is wrong."""
     state = np.asarray(init_state, dtype=np.float64)
@@ -140,7 +148,7 @@ class Task:
         """A post-impact state with uniform noise, kept symmetric (θ_sw = −θ_st) so both feet are on the ground."""
         generators, single = _generators(rng)
         th, _, dth_st, dth_sw = state
-        noise = np.array([g.uniform(-self.reset_noise_scale, self.reset_noise_scale, size=3) for g in generators])
+        noise = uniform_draws(generators, -self.reset_noise_scale, self.reset_noise_scale, 3)
         th = th + noise[:, 0]
         gait = np.stack([th, -th, dth_st + noise[:, 1], dth_sw + noise[:, 2]], axis=1)
         return Start(gait_state=gait[0] if single else gait)

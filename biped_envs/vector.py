@@ -129,8 +129,8 @@ class CompassGaitVectorEnv(VectorEnv):
         self._rngs: list[np.random.Generator | None] = [None] * n
         # The arrays a step returns (observations and output tables) and the terminal copies for final_info.
         self._step_arrays = _Recycled(partial(_step_arrays, n))
-        self._final_arrays = _Recycled(partial(bt.new_outputs, n))
-        self._labels, self._final_labels = _InfoLabels(), _InfoLabels()
+        self._terminal = _TerminalTables(n)
+        self._labels = _InfoLabels()
         self._has_reset = False
 
     # --- Gymnasium API ----------------------------------------------------------------------------------------
@@ -152,7 +152,7 @@ class CompassGaitVectorEnv(VectorEnv):
         self._reset_envs(envs, self._template._init_state if init_state is None else init_state)
         # The envs not reset report nothing (zeros, None labels, under a False mask), as SyncVectorEnv's do.
         outputs = bt.new_outputs(n, np.zeros)
-        self._outputs(envs, False, outputs, self._actions)
+        self._outputs(envs, False, outputs, self._actions, self.task.kernel_coefficients())
         present = np.zeros(n, dtype=bool)
         present[envs] = True
         info = info_from_outputs(outputs, ())
@@ -192,15 +192,16 @@ class CompassGaitVectorEnv(VectorEnv):
                 walker_readout(states[i], self._inputs[i], self._p, self._readouts[i])
                 observations[i] = self._readouts[i, :N_OBS]
             if stopped.size:
-                self._outputs(stopped, True, outputs, actions)
+                self._outputs(stopped, True, outputs, actions, coefficients)
         rewards, terminated = F[bt.F_REWARD], B[bt.B_TERMINATED]
         truncated = (self._elapsed_steps >= self.max_episode_steps if self.max_episode_steps is not None
                      else np.zeros(self.num_envs, dtype=bool))
         ended = np.flatnonzero(terminated | truncated)
         if not ended.size:
-            info = info_from_outputs(outputs, self._terms, self._labels.of(outputs))
+            info = info_from_outputs(outputs, self._term_names(coefficients), self._labels.of(outputs))
             return observations, rewards, terminated, truncated, _masked(info, self._everywhere)
-        return observations, rewards, terminated, truncated, self._autoreset(ended, observations, outputs)
+        infos = self._autoreset(ended, observations, outputs, coefficients)
+        return observations, rewards, terminated, truncated, infos
 
     def render(self):
         return None
@@ -236,10 +237,9 @@ class CompassGaitVectorEnv(VectorEnv):
             return np.array([validated_gait_state(row) for row in states[envs]])
         return np.broadcast_to(validated_gait_state(states), (envs.size, 4))
 
-    @property
-    def _terms(self) -> tuple[str, ...]:
-        """The names of the reward terms in the outputs."""
-        if self.task.kernel_coefficients() is not None:
+    def _term_names(self, coefficients: np.ndarray | None) -> tuple[str, ...]:
+        """The names of the reward terms in the outputs, under the task's ``coefficients`` of this step."""
+        if coefficients is not None:
             return self.task.kernel_term_names()
         return self._generic_terms
 
@@ -259,23 +259,20 @@ class CompassGaitVectorEnv(VectorEnv):
         self.task.reset_disturbances(rngs, envs=None if envs.size == self.num_envs else envs)
         self._elapsed_steps[envs] = 0
 
-    def _autoreset(self, ended: np.ndarray, observations: np.ndarray, outputs) -> dict[str, Any]:
+    def _autoreset(self, ended: np.ndarray, observations: np.ndarray, outputs, coefficients) -> dict[str, Any]:
         """Same-step autoreset of the envs ``ended``: terminal observation and info into ``final_obs`` and
         ``final_info``, then their first observation and reset info in place of the terminal ones (the reward and
         the episode end stay the terminal ones)."""
-        n, terms = self.num_envs, self._terms
+        n, terms = self.num_envs, self._term_names(coefficients)
         ended_mask = np.zeros(n, dtype=bool)
         ended_mask[ended] = True
-        final_obs = np.empty(n, dtype=object)  # None everywhere
-        for i in ended:
-            final_obs[i] = observations[i].copy()
-        terminal = self._final_arrays.take() if outputs[0].shape[0] == bt.F_TERMS + bt.N_TERMS else \
-            tuple(np.empty_like(table) for table in outputs)
-        for table, copy in zip(outputs, terminal):  # one copy per table, not one per info entry
-            np.copyto(copy, table)
-        final_info = _masked(info_from_outputs(terminal, terms, self._final_labels.of(terminal)), ended_mask)
+        final_obs = np.full(n, None, dtype=object)
+        for i, observation in zip(ended.tolist(), observations[ended]):  # views of one copy
+            final_obs[i] = observation
+        *terminal, phase, fall_reason = self._terminal.of(ended, outputs)
+        final_info = _masked(info_from_outputs(terminal, terms, (phase, fall_reason)), ended_mask)
         self._reset_envs(ended, self._template._init_state, observations)
-        self._outputs(ended, False, outputs, self._actions)  # reward terms 0 there
+        self._outputs(ended, False, outputs, self._actions, coefficients)  # reward terms 0 there
         info = info_from_outputs(outputs, terms, self._labels.of(outputs))
         infos = _masked(info, self._everywhere)
         for name in terms:  # the reset info has no reward terms
@@ -288,10 +285,10 @@ class CompassGaitVectorEnv(VectorEnv):
         return infos
 
     # --- outputs -----------------------------------------------------------------------------------------------
-    def _outputs(self, rows: np.ndarray, stepped: bool, outputs, actions: np.ndarray) -> None:
+    def _outputs(self, rows: np.ndarray, stepped: bool, outputs, actions: np.ndarray, coefficients) -> None:
         """The outputs (``batch.env_outputs_row``) of the envs ``rows`` after a step (``stepped``, under the clipped
-        ``actions``) or a reset, into their columns of ``outputs``."""
-        coefficients = self.task.kernel_coefficients()
+        ``actions``) or a reset, into their columns of ``outputs``, under the task's ``coefficients`` (None: the
+        task's methods)."""
         if coefficients is None:
             self._outputs_generic(rows, stepped, outputs, actions)
             return
@@ -420,6 +417,52 @@ class _InfoLabels:
         return self._phase.of(codes[bt.I_MODE]), self._fall_reason.of(codes[bt.I_FALL_REASON])
 
 
+class _TerminalTables:
+    """The output tables and labels of ``final_info``: the ended envs' columns, zeros (``None`` labels) in the
+    others, as ``SyncVectorEnv`` fills the entries of envs that did not end.
+
+    A step's tables are copied column by column for the few envs that ended (about 10 of 4096 per step on
+    CompassGaitWalk) into recycled zeroed sets (``_Recycled``), each of which remembers the columns it last held
+    and clears only those: copying whole tables and labelling every env cost 0.11 ms of a 2 ms step.
+    """
+
+    def __init__(self, n: int) -> None:
+        self._n = n
+        self._sets = _Recycled(self._new_set)
+
+    def _new_set(self) -> tuple[np.ndarray, ...]:
+        written = np.zeros(self._n, dtype=bool)  # the columns this set holds
+        return (*bt.new_outputs(self._n, np.zeros), _nones(self._n), _nones(self._n), written)
+
+    def of(self, ended: np.ndarray, outputs) -> tuple[np.ndarray, ...]:
+        """``(F, B, I, P, phase, fall_reason)`` holding the columns ``ended`` of ``outputs``."""
+        F, B, I, P = outputs
+        if F.shape[0] != bt.F_TERMS + bt.N_TERMS:  # the generic path's tables: fresh zeros of their shape
+            terminal = tuple(np.zeros_like(table) for table in outputs)
+            labels = _nones(self._n), _nones(self._n)
+        else:
+            *terminal, phase, fall_reason, written = self._sets.take()
+            labels = phase, fall_reason
+            stale = np.flatnonzero(written)
+            for table in terminal[:3]:
+                table[:, stale] = 0
+            terminal[3][stale] = 0.0
+            phase[stale] = fall_reason[stale] = None
+            written[stale] = False
+            written[ended] = True
+        for table, copy in zip(outputs[:3], terminal[:3]):
+            copy[:, ended] = table[:, ended]
+        terminal[3][ended] = P[ended]
+        codes = I[:, ended]
+        labels[0][ended] = _PHASE_NAMES[codes[bt.I_MODE]]
+        labels[1][ended] = _FALL_REASONS[codes[bt.I_FALL_REASON]]
+        return (*terminal, *labels)
+
+
+def _nones(n: int) -> np.ndarray:
+    return np.full(n, None, dtype=object)
+
+
 def _most_references(arrays: tuple[np.ndarray, ...]) -> int:
     """The largest ``sys.getrefcount`` among ``arrays`` (their tuple's reference included)."""
     return max(sys.getrefcount(array) for array in arrays)
@@ -433,7 +476,8 @@ def _masked(info: dict[str, Any], present: np.ndarray) -> dict[str, Any]:
     """``info`` (arrays over all the envs) as a Gymnasium vector-env info dict: each key with its ``_key`` mask
     ``present`` (a copy each, as SyncVectorEnv gives them)."""
     infos: dict[str, Any] = {}
-    for key, value in info.items():
+    masks = np.repeat(present[None, :], len(info), axis=0)  # one copy, a row each: ~20 copies cost 20-40 us
+    for (key, value), mask in zip(info.items(), masks):
         infos[key] = value
-        infos["_" + key] = present.copy()
+        infos["_" + key] = mask
     return infos

@@ -12,7 +12,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 import biped_envs  # noqa: F401  (registers the envs)
 from biped_envs import analysis
 from biped_envs.models.params import CompassGaitParams
-from biped_envs.tasks import THESIS_PASSIVE_STATE
+from biped_envs.tasks import THESIS_PASSIVE_STATE, uniform_draws
 
 ANALYTIC_IDS = [f"biped_envs/CompassGait{task}-v0" for task in ("Passive", "Walk", "Start", "Recover")]
 INFO_KEYS = {"x_position", "x_velocity", "distance", "steps_taken", "heel_strike", "post_impact_state", "phase",
@@ -193,3 +193,15 @@ def test_dt_is_exposed_and_validated():
     env = gym.make("biped_envs/CompassGaitWalk-v0", dt=0.02)
     assert env.unwrapped.dt == 0.02
     assert env.metadata["render_fps"] == 50
+
+
+@pytest.mark.parametrize("low, high", [(-0.05, 0.05), (0.18, 0.32), (-3.0, 1e-3)])
+def test_uniform_draws_are_numpys_uniform_bit_for_bit(low, high):
+    """The starts' cheaper uniform draw gives the doubles Generator.uniform gives, and leaves the generators in
+    the same state (the single and the batched env must draw alike)."""
+    ours, numpys = [np.random.default_rng(s) for s in range(50)], [np.random.default_rng(s) for s in range(50)]
+    for size in (1, 3, 7):
+        expected = np.array([g.uniform(low, high, size=size) for g in numpys])
+        drawn = uniform_draws(ours, low, high, size)
+        assert drawn.shape == expected.shape and np.array_equal(drawn, expected)
+    assert all(a.random() == b.random() for a, b in zip(ours, numpys))

@@ -18,7 +18,7 @@ import rule_baselines
 from biped_envs.envs.mujoco_ids import MUJOCO_ENVS, register_mujoco_envs
 from biped_envs.envs.mujoco_walker import MujocoWalkerEnv
 from biped_envs.models.params import CompassGaitParams
-from biped_envs.tasks import THESIS_PASSIVE_STATE, THESIS_VIRTUAL_SLOPE_STATE
+from biped_envs.tasks import THESIS_VIRTUAL_SLOPE_STATE
 
 register_mujoco_envs()
 

@@ -43,14 +43,12 @@ def _assert_infos_agree(ours: dict, reference: dict, where: str) -> None:
                 assert (mine is None) == (theirs is None), where
                 if theirs is not None:
                     assert np.max(np.abs(mine - theirs)) <= AGREEMENT_TOL, where
+        # Every entry, those under a False mask included: SyncVectorEnv leaves zeros (None for objects) there.
         elif ref.dtype == object or ref.dtype == np.bool_ or key.startswith("_"):
-            present = reference.get("_" + key, np.ones(len(ref), dtype=bool))
-            assert np.array_equal(value[present], ref[present]), f"{where}: {key}"
+            assert value.dtype == ref.dtype and np.array_equal(value, ref), f"{where}: {key}"
         else:
-            present = reference.get("_" + key, np.ones(len(ref), dtype=bool))
             assert value.dtype == ref.dtype, f"{where}: {key} dtype {value.dtype} != {ref.dtype}"
-            assert np.allclose(value[present], ref[present], rtol=0, atol=AGREEMENT_TOL, equal_nan=True), \
-                f"{where}: {key}"
+            assert np.allclose(value, ref, rtol=0, atol=AGREEMENT_TOL, equal_nan=True), f"{where}: {key}"
 
 
 @pytest.mark.parametrize("env_id", ANALYTIC_IDS)

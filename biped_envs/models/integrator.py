@@ -31,7 +31,7 @@ from numba import njit
 
 from biped_envs.models import systems as sy
 from biped_envs.models.compass_gait import N_STATE
-from biped_envs.models.systems import MAX_GUARDS, guard_active_in, guard_value, guards_and_rhs, n_guards, rhs_in
+from biped_envs.models.systems import MAX_GUARDS, guard_active_in, guard_value, guards_and_rhs, n_guards
 
 NO_EVENT = -1
 DIVERGED = -2

@@ -22,7 +22,6 @@ from biped_envs.models.compass_gait import (
     U_STANCE_ANKLE,
     WORK,
     push_off_rates,
-    push_off_reactions,
     push_off_reactions_from,
     push_off_rhs,
     push_off_solve_in,
