@@ -310,31 +310,36 @@ def rest_reactions(x, u, p):
     The push acts at the hip, so it enters only the force balance. (Thesis ch. 5.1.4 solves the symmetric,
     torque-free case; its printed R_x lacks a factor tan α on the leg-mass term: R_x = tan α (m g a / L + M g / 2).)
     """
-    return rest_reactions_in(x, u, p, np.empty((4, 4)), np.empty(4))
+    s1, c1 = sincos(x[TH_ST])
+    s2, c2 = sincos(x[TH_SW])
+    return rest_reactions_sc(s1, c1, s2, c2, u[U_HIP], u[U_STANCE_ANKLE], u[U_TRAILING_ANKLE], u[U_PUSH_X],
+                             u[U_PUSH_Y], p)
 
 
-@njit(cache=True)
-def rest_reactions_in(x, u, p, a_mat, rhs):
-    """``rest_reactions`` with the 4 × 4 matrix and right-hand side in the caller's scratch arrays."""
-    th1, th2 = x[TH_ST], x[TH_SW]
+@njit(cache=True, inline='always')
+def rest_reactions_sc(s1, c1, s2, c2, u_hip, u_front, u_rear, push_x, push_y, p):
+    """``rest_reactions`` from the sines and cosines of the leg angles and the inputs, eliminated by hand: the
+    force balances give the rear foot's reaction as the total less the front foot's, and the two moment balances
+    are then a 2 × 2 system in the front reaction with determinant L² sin(θ1 − θ2), non-zero while the feet are
+    apart. (A general 4 × 4 solve with pivoting gave the same numbers to rounding at several times the cost, and
+    standing walkers are a quarter of a random-action batch.)"""
     m, L, a = p[LEG_MASS], p[LEG_LENGTH], p[LEG_COM]
     b = L - a
     g = p[GRAVITY]
-    gamma = p[SLOPE]
+    sg, cg = p[SIN_SLOPE], p[COS_SLOPE]
     gx, gy = _gravity_vector(p)
     mtot = p[HIP_MASS] + 2.0 * m
-    a_mat[:, :] = 0.0
-    # unknowns: R_fx, R_fy, R_rx, R_ry
-    a_mat[0, 2], a_mat[0, 3] = -L * math.cos(th2), L * math.sin(th2)
-    rhs[0] = m * g * b * math.sin(th2 + gamma) - u[U_TRAILING_ANKLE] - u[U_HIP]
-    a_mat[1, 0], a_mat[1, 1] = -L * math.cos(th1), L * math.sin(th1)
-    rhs[1] = m * g * b * math.sin(th1 + gamma) - u[U_STANCE_ANKLE] + u[U_HIP]
-    a_mat[2, 0], a_mat[2, 2] = 1.0, 1.0
-    rhs[2] = -u[U_PUSH_X] - mtot * gx
-    a_mat[3, 1], a_mat[3, 3] = 1.0, 1.0
-    rhs[3] = -u[U_PUSH_Y] - mtot * gy
-    sol = solve_in_place(a_mat, rhs)
-    return sol[0], sol[1], sol[2], sol[3]
+    rear_moment = m * g * b * (s2 * cg + c2 * sg) - u_rear - u_hip  # −L cos θ2 R_rx + L sin θ2 R_ry
+    front_moment = m * g * b * (s1 * cg + c1 * sg) - u_front + u_hip  # −L cos θ1 R_fx + L sin θ1 R_fy
+    total_x = -push_x - mtot * gx  # R_fx + R_rx
+    total_y = -push_y - mtot * gy  # R_fy + R_ry
+    # The rear balance with R_r = total − R_f:  L cos θ2 R_fx − L sin θ2 R_fy = rear_moment + L (cos θ2 total_x
+    # − sin θ2 total_y); with the front balance, Cramer's rule.
+    rear = rear_moment + L * (c2 * total_x - s2 * total_y)
+    det = L * (s1 * c2 - c1 * s2)
+    ffx = (s1 * rear + s2 * front_moment) / det
+    ffy = (c1 * rear + c2 * front_moment) / det
+    return ffx, ffy, total_x - ffx, total_y - ffy
 
 
 @njit(cache=True)

@@ -43,7 +43,7 @@ from biped_envs.models.compass_gait import (
     heel_strike_rates,
     push_off_reactions_from,
     push_off_solve_in,
-    rest_reactions_in,
+    rest_reactions,
     single_support_reaction,
 )
 from biped_envs.models.integrator import (
@@ -168,9 +168,9 @@ def _rear_ankle_x(s, p):
 
 
 @njit(cache=True, _nrt=False)
-def _leave_rest(s, u, p, ws):
+def _leave_rest(s, u, p):
     """Apply the statics of standing on two flat feet; returns True if the walker stays at rest."""
-    ffx, ffy, rfx, rfy = rest_reactions_in(s, u, p, ws[WS_MAT:WS_MAT + 4, :4], ws[WS_VEC, :4])
+    ffx, ffy, rfx, rfy = rest_reactions(s, u, p)
     mu, heel, toe = p[FRICTION], p[FOOT_HEEL], p[FOOT_TOE]
     if rfy <= 0.0:  # the rear foot is unloaded: it lifts and the walker stands on the front foot
         s[MODE] = SINGLE
@@ -261,7 +261,7 @@ def walker_step_ws(s, u, p, dt, max_substep, ws):
         if mode == FALLEN or t_left <= 0.0:
             return
         if mode == REST:
-            if _leave_rest(s, u, p, ws):
+            if _leave_rest(s, u, p):
                 return
             continue
         system = sy.SINGLE_SUPPORT if mode == SINGLE else sy.PUSH_OFF
@@ -314,7 +314,7 @@ def contact_summary_ws(s, u, p, ws):
         z = (-tau_front + ty * s[TOE_X]) / total
         return z, s[TOE_X] <= z <= toe
     if mode == REST:
-        _, ffy, _, rfy = rest_reactions_in(s, u, p, ws[WS_MAT:WS_MAT + 4, :4], ws[WS_VEC, :4])
+        _, ffy, _, rfy = rest_reactions(s, u, p)
         total = ffy + rfy
         if total <= 0.0:
             return 0.0, False
