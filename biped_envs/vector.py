@@ -53,8 +53,8 @@ class CompassGaitVectorEnv(VectorEnv):
     truncated at ``max_episode_steps``) is reset inside that same ``step``. The step returns its terminal reward,
     ``terminated`` and ``truncated``, but the first observation of its next episode; the terminal observation is in
     ``infos["final_obs"]`` (an object array, ``None`` for the envs that did not end) and the terminal info in
-    ``infos["final_info"]`` (a dict of arrays with its own ``_key`` masks), as Gymnasium's ``SyncVectorEnv`` does in
-    this mode. No step is wasted on a reset, and stable-baselines3's ``VecEnv`` convention is the same
+    ``infos["final_info"]`` (a dict of arrays with its own ``_key`` masks, zeros and ``None`` for the envs that did
+    not end), entry for entry what Gymnasium's ``SyncVectorEnv`` returns in this mode. No step is wasted on a reset, and stable-baselines3's ``VecEnv`` convention is the same
     (``agents.vec_env.SB3VecEnvAdapter``).
 
     ## Seeding
