@@ -71,7 +71,9 @@ def run_experiment(timesteps: float, seeds: list[int], episodes: int, evaluate_o
     timing_file = out / "timings.json"
     if timing_file.exists():
         timings = json.loads(timing_file.read_text())
-    timings.setdefault("commands", []).append("python -m agents.experiment " + " ".join(sys.argv[1:]))
+    # The commands that made the results, in order; running one again supersedes its earlier run.
+    command = "python -m agents.experiment " + " ".join(sys.argv[1:])
+    timings["commands"] = [c for c in timings.get("commands", []) if c != command] + [command]
     for env_id in tasks:
         if env_id not in gym.registry:
             print(f"skip {env_id}: not registered")
