@@ -15,6 +15,9 @@ from biped_envs.models.compass_gait import (
     TH_SW,
     TOE_X,
     U_HIP,
+    U_PUSH_X,
+    U_PUSH_Y,
+    U_STANCE_ANKLE,
     U_TRAILING_ANKLE,
     WORK,
     kinetic_energy,
@@ -59,6 +62,32 @@ def test_symmetric_stance_reactions_match_the_static_balance(alpha):
     assert rfy == pytest.approx(m * g + mh * g / 2, rel=1e-12)
     assert rfx == pytest.approx(math.tan(alpha) * (m * g * a / L + mh * g / 2), rel=1e-12)
     assert ffx == pytest.approx(-rfx, rel=1e-12)
+
+
+def test_standing_statics_solve_the_four_balance_equations_on_any_stance():
+    """The closed-form rest reactions against a general solve of the four equations (rest_reactions' docstring),
+    on random stances, torques, pushes and slopes: residuals at rounding level."""
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        params = CompassGaitParams(slope=rng.uniform(-0.1, 0.1))
+        p = params.as_array()
+        m, L, b, g = params.leg_mass, params.leg_length, params.leg_length - params.leg_com, params.gravity
+        x, u = np.zeros(N_STATE), rng.uniform(-20.0, 20.0, N_INPUT)
+        x[TH_ST], x[TH_SW] = rng.uniform(-0.6, 0.6), rng.uniform(-0.6, 0.6)
+        if abs(math.sin(x[TH_ST] - x[TH_SW])) < 0.05:  # the feet (nearly) at one point: no unique reactions
+            continue
+        th1, th2, gamma = x[TH_ST], x[TH_SW], params.slope
+        mtot = params.hip_mass + 2.0 * m
+        gx, gy = g * math.sin(gamma), -g * math.cos(gamma)
+        a_mat = np.array([[0.0, 0.0, -L * math.cos(th2), L * math.sin(th2)],
+                          [-L * math.cos(th1), L * math.sin(th1), 0.0, 0.0],
+                          [1.0, 0.0, 1.0, 0.0],
+                          [0.0, 1.0, 0.0, 1.0]])
+        rhs = np.array([m * g * b * math.sin(th2 + gamma) - u[U_TRAILING_ANKLE] - u[U_HIP],
+                        m * g * b * math.sin(th1 + gamma) - u[U_STANCE_ANKLE] + u[U_HIP],
+                        -u[U_PUSH_X] - mtot * gx, -u[U_PUSH_Y] - mtot * gy])
+        reactions = np.array(rest_reactions(x, u, p))
+        assert np.allclose(reactions, np.linalg.solve(a_mat, rhs), rtol=1e-12, atol=1e-10)
 
 
 def test_four_bar_at_its_onset_reproduces_the_statics():
