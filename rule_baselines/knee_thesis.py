@@ -34,12 +34,32 @@ class KneePushOffLaw(PushOffLaw):
     the weight) and MuJoCo's soft contact lets it float off (per-step trace of KneeWalkerStart seed 100: the
     stance leg handed back and forth between the feet every control step). The rear-ankle torque is shrunk until
     the model's front-foot load is at least ``front_load`` of the weight.
+
+    **Early lift-off** (``lift_reserve``, J; None: the thesis' end of the push-off only): the rear foot also leaves
+    as soon as the front leg's own rotation carries ``lift_reserve`` more kinetic energy than it needs to vault the
+    front foot (``ModelView.stance_vault_margin``). Rule 1 as written pushes until the front leg is past the
+    vertical; from a wide start stance the rear leg is then 0.6 rad behind (KneeWalkerStart seed 104, half-angle
+    0.30), and the swing leg, with the hip saturated at 30 N·m, either overshoots its target (to −0.72 rad) and
+    lands on a 0.45 rad step after swinging back, or lands with its knee still bent: the impact of that long step
+    leaves too little energy to vault the next stance foot (0.63 rad/s post-impact at −0.38 rad), or the bent new
+    stance knee buckles. Lifting off earlier (front leg near −0.12 rad) leaves a shorter swing and more stance
+    travel for it. Success on KneeWalkerStart seeds 100–149: 0.10 without, 0.50 / 0.66 / 0.64 / 0.62 / 0.56 /
+    0.28 at 0.5 / 0.75 / 1 / 1.25 / 1.5 / 2 J; TorsoWalkerStart 0.00 → 0.52 at 1 J.
     """
 
     def __init__(self, view, ankle_rate: float, rate_gain: float, friction_margin: float,
-                 front_load: float = 0.15) -> None:
+                 front_load: float = 0.15, lift_reserve: float | None = 1.0) -> None:
         super().__init__(view, ankle_rate, rate_gain, friction_margin)
         self.front_load = check_range("front_load", front_load, 0.0, 0.5)
+        self.lift_reserve = None if lift_reserve is None else check_range("lift_reserve", lift_reserve, 0.0, 1e3)
+
+    def finished(self, obs: np.ndarray) -> bool:
+        """Rule 1's end (front leg past the vertical, centre of mass past the front ankle), or a front leg moving
+        forward with ``lift_reserve`` to spare over vaulting its foot."""
+        if super().finished(obs):
+            return True
+        return (self.lift_reserve is not None and obs[OBS_DTH_ST] > 0.0
+                and self.view.stance_vault_margin() >= self.lift_reserve)
 
     def rear_ankle_torque(self, obs: np.ndarray, phase: str, hip: float = 0.0, stance_ankle: float = 0.0) -> float:
         torque = super().rear_ankle_torque(obs, phase, hip, stance_ankle)

@@ -52,6 +52,9 @@ Our extensions, each for a walker the thesis' own model does not cover:
   parks the swing foot early, which made the 0.25 gait's steps short (above).
 - **heel assist**: when the push-off's onset torque from rest exceeds the ankle's limit (a long toe on a narrow
   stance) the front ankle presses its heel, which moves load off the rear foot and lowers the onset.
+- **early lift-off** (``lift_reserve``, knee and torso walkers): the rear foot leaves once the front leg alone can
+  vault its foot with ``lift_reserve`` J to spare, before rule 1's end; from a wide stance the swing leg otherwise
+  has too far to go (rule_baselines.knee_thesis.KneePushOffLaw).
 """
 
 from __future__ import annotations
@@ -81,13 +84,17 @@ class ThesisPolicy(RulePolicy):
                  rate_gain: float = 40.0, friction_margin: float = 0.9, zmp_margin: float = 0.8,
                  vault_reserve: float = 2.0, rest_rate: float = 0.05,
                  heel_strike_rate: float = 0.75, retract: bool = False, soft_impacts: bool | None = None,
-                 impact_settle_time: float | None = None, stop_unvaultable: bool | None = None) -> None:
+                 impact_settle_time: float | None = None, stop_unvaultable: bool | None = None,
+                 lift_reserve: float | None = 1.0) -> None:
         super().__init__(env)
         self.view = (ModelView(self.params) if self.limbs is None
                      else KneeModelView(self.params, env.unwrapped.walker_params, self.limbs))
-        # Knee walkers (self.limbs set) push off keeping the front foot loaded (rule_baselines.limbs).
-        push_law = KneePushOffLaw if self.limbs is not None else PushOffLaw
-        self.push = push_law(self.view, ankle_rate, rate_gain, friction_margin)
+        # Knee walkers (self.limbs set) push off keeping the front foot loaded, and lift the rear foot once the
+        # front leg can vault with ``lift_reserve`` J to spare (rule_baselines.knee_thesis.KneePushOffLaw).
+        if self.limbs is not None:
+            self.push = KneePushOffLaw(self.view, ankle_rate, rate_gain, friction_margin, lift_reserve=lift_reserve)
+        else:
+            self.push = PushOffLaw(self.view, ankle_rate, rate_gain, friction_margin)
         if soft_impacts is None:  # MuJoCo's impacts take milliseconds; the analytic ones are instantaneous
             soft_impacts = getattr(env.unwrapped, "walker", None) is not None
         self.soft_impacts = bool(soft_impacts)
