@@ -68,6 +68,10 @@ class RulePolicy:
         rule's toe lift alone would drag a straight leg's foot); by default it stays down until single support."""
         return False
 
+    def torso_lean(self, obs: np.ndarray) -> float:
+        """Torso walkers: the pitch (rad, forward > 0) the torso is servoed to; upright by default."""
+        return 0.0
+
     def initial_memory(self) -> np.ndarray:
         """The memory of one env at the start of an episode."""
         return np.zeros(self.memory_size)
@@ -86,7 +90,8 @@ class RulePolicy:
             if extra:
                 # The limb law reacts to the hip torque the actuator will apply: the rule's, saturated.
                 applied = np.clip(torques, -self.torque_limits[:N_LEG_TORQUES], self.torque_limits[:N_LEG_TORQUES])
-                torques = self.limbs.torques(row, applied, extra, lift_trailing=self.trailing_foot_leaves(row))
+                torques = self.limbs.torques(row, applied, extra, lift_trailing=self.trailing_foot_leaves(row),
+                                             torso_lean=self.torso_lean(row))
             actions[i] = self.normalise(torques)
         if memory is not None:
             state = memory if obs.ndim == 2 else memory[0]

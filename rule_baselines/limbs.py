@@ -135,6 +135,10 @@ class KneeGait:
         extend_angle: how far (rad) the swing leg gets ahead of the stance leg before the knee's target is straight.
         straight_tolerance: the swing knee's flexion (rad) below which it counts as straight for the hip's
             retraction torque.
+        lean_step: the largest error (rad) of the torso's PD towards a lean target (:meth:`torques`' ``torso_lean``),
+            so that it leans over a few control steps: the torso motor's reaction falls on the front thigh, and a
+            saturated 30 N·m step towards a 0.3 rad lean lifted the lightly loaded front foot of a standing torso
+            walker at once (TorsoWalkerStart seed 129).
         torso_stiffness, torso_damping: the torso's PD towards upright; the stiffness exceeds the 5 kg torso's
             gravity moment per radian (24.5 N·m/rad), so it stands.
     """
@@ -148,6 +152,7 @@ class KneeGait:
     clearance: float = 0.03
     extend_angle: float = 0.3
     straight_tolerance: float = 0.1
+    lean_step: float = 0.05
     torso_stiffness: float = 100.0
     torso_damping: float = 22.0
 
@@ -158,30 +163,36 @@ class KneeGait:
         check_range("clearance", self.clearance, 0.0, 0.5)
         check_range("extend_angle", self.extend_angle, 0.0, 1.5, low_open=True)
         check_range("straight_tolerance", self.straight_tolerance, 0.0, 2.6)
+        check_range("lean_step", self.lean_step, 0.0, 1.5, low_open=True)
 
     @classmethod
     def for_walker(cls, walker_params, knee_limit: float, **params) -> "KneeGait":
         return cls(SwingLeg.from_params(walker_params), walker_params.leg_length, knee_limit, **params)
 
-    def torques(self, obs: np.ndarray, leg_torques: np.ndarray, n: int, lift_trailing: bool = False) -> np.ndarray:
+    def torques(self, obs: np.ndarray, leg_torques: np.ndarray, n: int, lift_trailing: bool = False,
+                torso_lean: float = 0.0) -> np.ndarray:
         """The actuator torques for one observation from the rule's leg torques ``[hip, stance_ankle,
         trailing_ankle]`` (saturated at their limits): those three, the hip's shrunk where the swing knee could not
         follow it, then the first ``n`` of (stance knee, swing knee, torso). ``lift_trailing``: in double support,
         lift the trailing foot (a heel strike in progress, or the end of a push-off) instead of keeping that leg
-        straight."""
+        straight. ``torso_lean``: the torso's target pitch (rad, forward > 0; upright by default)."""
         hip = float(leg_torques[0])
         if obs[OBS_DOUBLE] > 0.5 and not lift_trailing:
             swing = -self.knee_hold  # both feet down: straight legs, the push-off's four-bar
         else:
             hip, swing = self.swing_torques(obs, hip)
-        torso = self.torso_torque(obs) if n > 2 else 0.0
+        torso = self.torso_torque(obs, torso_lean) if n > 2 else 0.0
         # The stance thigh carries the reactions of the hip (−hip) and of the torso (−torso): the flexing part of
         # them is held by the knee motor, the extending part by the stop.
         stance = -self.knee_hold + min(0.0, -hip - torso)
         return np.array([hip, leg_torques[1], leg_torques[2], stance, swing, torso][:N_LEG_TORQUES + n])
 
-    def torso_torque(self, obs: np.ndarray) -> float:
-        return -self.torso_stiffness * obs[OBS_TORSO] - self.torso_damping * obs[OBS_DTORSO]
+    def torso_torque(self, obs: np.ndarray, lean: float = 0.0) -> float:
+        """PD of the torso towards the pitch ``lean``; towards a lean its error is capped at ``lean_step``."""
+        error = lean - obs[OBS_TORSO]
+        if lean != 0.0:
+            error = min(max(error, -self.lean_step), self.lean_step)
+        return self.torso_stiffness * error - self.torso_damping * obs[OBS_DTORSO]
 
     def swing_knee_target(self, obs: np.ndarray) -> float:
         """Behind the stance foot, the flexion that lifts the foot by ``clearance`` where it passes the stance foot

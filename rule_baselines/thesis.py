@@ -55,6 +55,11 @@ Our extensions, each for a walker the thesis' own model does not cover:
 - **early lift-off** (``lift_reserve``, knee and torso walkers): the rear foot leaves once the front leg alone can
   vault its foot with ``lift_reserve`` J to spare, before rule 1's end; from a wide stance the swing leg otherwise
   has too far to go (rule_baselines.knee_thesis.KneePushOffLaw).
+- **torso lean at the start** (``start_lean``, torso walker): where the ankles cannot start the walker (the onset
+  beyond the ankle's limit: the torso walker weighs 20 kg against the knee walker's 15 kg, so a 30 N·m rear ankle
+  puts the rear centre of pressure at its toe only in stances wider than the knee walker's), the torso leans
+  forward by ``start_lean`` while standing and pushing off; that moves the centre of mass towards the front foot
+  and the rear heel rises. Stances of half-angle 0.234–0.269 stood still for the whole episode without it.
 """
 
 from __future__ import annotations
@@ -63,7 +68,7 @@ import numpy as np
 
 from biped_envs.models.params import check_range
 from biped_envs.tasks import THESIS_VIRTUAL_SLOPE_STATE
-from rule_baselines.base import OBS_DTH_ST, OBS_DTH_SW, OBS_TH_ST, OBS_TH_SW, RulePolicy
+from rule_baselines.base import OBS_DTH_ST, OBS_DTH_SW, OBS_TH_ST, OBS_TH_SW, OBS_TORSO, RulePolicy
 from rule_baselines.knee_thesis import KneeModelView, KneePushOffLaw
 from rule_baselines.model_view import PUSH_OFF, REST, SINGLE, ModelView
 from rule_baselines.push_off import (
@@ -85,7 +90,7 @@ class ThesisPolicy(RulePolicy):
                  vault_reserve: float = 2.0, rest_rate: float = 0.05,
                  heel_strike_rate: float = 0.75, retract: bool = False, soft_impacts: bool | None = None,
                  impact_settle_time: float | None = None, stop_unvaultable: bool | None = None,
-                 lift_reserve: float | None = 1.0) -> None:
+                 lift_reserve: float | None = 1.0, start_lean: float = 0.3) -> None:
         super().__init__(env)
         self.view = (ModelView(self.params) if self.limbs is None
                      else KneeModelView(self.params, env.unwrapped.walker_params, self.limbs))
@@ -110,6 +115,7 @@ class ThesisPolicy(RulePolicy):
         self.settle_steps = int(round(settle / env.unwrapped.dt))
         # Only a rule that settles needs to remember the last heel strike.
         self.memory_size = 3 if self.settle_steps else 0
+        self.start_lean = check_range("start_lean", start_lean, 0.0, 0.8)
         self.energy_gain = check_range("energy_gain", energy_gain, 0.0, 1e4)
         self.zmp_margin = check_range("zmp_margin", zmp_margin, 0.0, 1.0, low_open=True)
         self.vault_reserve = check_range("vault_reserve", vault_reserve, -1e6, 1e6)
@@ -149,6 +155,25 @@ class ThesisPolicy(RulePolicy):
         """Knee walkers: the trailing foot leaves where the straight-legged rule walks on or lifts its toe."""
         phase = self.view.load(obs)
         return phase != SINGLE and (self.heel_strike_in_progress(obs, phase) or self.push.finished(obs))
+
+    def ankles_cannot_start(self) -> bool:
+        """Standing: the push-off's onset torque (from the loaded view) is beyond the rear ankle's limit."""
+        return -1.05 * self.view.push_off_onset_torque() > self.torque_limits[2]
+
+    def torso_lean(self, obs: np.ndarray) -> float:
+        """Torso walkers: lean the torso forward by ``start_lean`` while standing where the ankles cannot start the
+        walker, and keep it leaned (the observed pitch past half of it) until the push-off ends. The lean moves the
+        centre of mass towards the front foot, which takes load off the rear foot and lowers the onset torque; the
+        lumped model the rule reads has the torso in the hip and cannot see it, so the lean is judged by its
+        effect: the heel rises."""
+        if self.start_lean == 0.0 or len(obs) <= OBS_TORSO:
+            return 0.0
+        phase = self.view.load(obs)
+        if phase == SINGLE or self.push.finished(obs) or self.heel_strike_in_progress(obs, phase):
+            return 0.0
+        if obs[OBS_TORSO] > 0.5 * self.start_lean or (phase == REST and self.ankles_cannot_start()):
+            return self.start_lean
+        return 0.0
 
     def initial_memory(self) -> np.ndarray:
         # (θ_st and θ_sw at the last control step, control steps since the last heel strike)
@@ -192,7 +217,7 @@ class ThesisPolicy(RulePolicy):
         if phase == REST and self.push.lifts_front_foot():
             return np.array([0.0, weight_shift_torque(self.view), 0.0])
         front = 0.0
-        if phase == REST and -1.05 * self.view.push_off_onset_torque() > self.torque_limits[2]:
+        if phase == REST and self.ankles_cannot_start():
             # The onset is beyond the ankle's limit (a long toe on a narrow stance): the front ankle presses its
             # heel and takes load off the rear foot, which lowers the onset (our extension of rule 1).
             front = min(self.view.heel_assist_torque(self.zmp_margin), self.torque_limits[1])
