@@ -59,7 +59,9 @@ Our extensions, each for a walker the thesis' own model does not cover:
   beyond the ankle's limit: the torso walker weighs 20 kg against the knee walker's 15 kg, so a 30 N·m rear ankle
   puts the rear centre of pressure at its toe only in stances wider than the knee walker's), the torso leans
   forward by ``start_lean`` while standing and pushing off; that moves the centre of mass towards the front foot
-  and the rear heel rises. Stances of half-angle 0.234–0.269 stood still for the whole episode without it.
+  and the rear heel rises. Stances of half-angle 0.234–0.269 stood still for the whole episode without it. In a
+  stance narrower than the toe the lean replaces the weight shift onto the front foot: with the knee walkers'
+  0.10 m heel the centre of mass is behind the front heel there, and the weight shift rolled the walker backwards.
 """
 
 from __future__ import annotations
@@ -79,6 +81,10 @@ from rule_baselines.push_off import (
     toe_lift_torque,
     weight_shift_torque,
 )
+
+
+#: Torso walkers in a stance narrower than the toe push off once the torso has leaned this fraction of ``start_lean``.
+LEAN_READY = 0.8
 
 
 class ThesisPolicy(RulePolicy):
@@ -162,18 +168,24 @@ class ThesisPolicy(RulePolicy):
 
     def torso_lean(self, obs: np.ndarray) -> float:
         """Torso walkers: lean the torso forward by ``start_lean`` while standing where the ankles cannot start the
-        walker, and keep it leaned (the observed pitch past half of it) until the push-off ends. The lean moves the
+        walker or the push-off's onset would lift the front foot (a stance narrower than the toe), and keep it leaned (the observed pitch past half of it) until the push-off ends. The lean moves the
         centre of mass towards the front foot, which takes load off the rear foot and lowers the onset torque; the
         lumped model the rule reads has the torso in the hip and cannot see it, so the lean is judged by its
         effect: the heel rises."""
-        if self.start_lean == 0.0 or len(obs) <= OBS_TORSO:
+        if not self.can_lean(obs):
             return 0.0
         phase = self.view.load(obs)
         if phase == SINGLE or self.push.finished(obs) or self.heel_strike_in_progress(obs, phase):
             return 0.0
-        if obs[OBS_TORSO] > 0.5 * self.start_lean or (phase == REST and self.ankles_cannot_start()):
+        if obs[OBS_TORSO] > 0.5 * self.start_lean:
+            return self.start_lean
+        if phase == REST and (self.ankles_cannot_start() or self.push.lifts_front_foot()):
             return self.start_lean
         return 0.0
+
+    def can_lean(self, obs: np.ndarray) -> bool:
+        """A torso walker (its observation has the torso's pitch) with a start lean."""
+        return self.start_lean > 0.0 and len(obs) > OBS_TORSO
 
     def initial_memory(self) -> np.ndarray:
         # (θ_st and θ_sw at the last control step, control steps since the last heel strike)
@@ -215,7 +227,12 @@ class ThesisPolicy(RulePolicy):
             lift = toe_lift_torque(self.view, hip, 0.0) if phase == PUSH_OFF else 0.0
             return np.array([hip, 0.0, lift])
         if phase == REST and self.push.lifts_front_foot():
-            return np.array([0.0, weight_shift_torque(self.view), 0.0])
+            if not self.can_lean(obs):
+                return np.array([0.0, weight_shift_torque(self.view), 0.0])
+            if obs[OBS_TORSO] < LEAN_READY * self.start_lean:
+                # A torso walker leans instead (torso_lean): the weight shift would need the centre of mass over the
+                # front foot, and a knee walker's is behind its heel; the lean brings it past the rear toe.
+                return np.zeros(3)
         front = 0.0
         if phase == REST and self.ankles_cannot_start():
             # The onset is beyond the ankle's limit (a long toe on a narrow stance): the front ankle presses its
