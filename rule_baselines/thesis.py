@@ -168,10 +168,11 @@ class ThesisPolicy(RulePolicy):
 
     def torso_lean(self, obs: np.ndarray) -> float:
         """Torso walkers: lean the torso forward by ``start_lean`` while standing where the ankles cannot start the
-        walker or the push-off's onset would lift the front foot (a stance narrower than the toe), and keep it leaned (the observed pitch past half of it) until the push-off ends. The lean moves the
-        centre of mass towards the front foot, which takes load off the rear foot and lowers the onset torque; the
-        lumped model the rule reads has the torso in the hip and cannot see it, so the lean is judged by its
-        effect: the heel rises."""
+        walker or the push-off's onset would lift the front foot (a stance narrower than the toe), and keep it
+        leaned (once the observed pitch is past half of it) until the push-off ends. The lean moves the centre of
+        mass towards the front foot, which takes load off the rear foot and lowers the onset torque; the lumped
+        model the rule reads has the torso in the hip and cannot see it, so the lean is judged by its effect: the
+        heel rises."""
         if not self.can_lean(obs):
             return 0.0
         phase = self.view.load(obs)
