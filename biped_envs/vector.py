@@ -387,12 +387,18 @@ class _Labels:
     its codes differ: making a 4096-entry object array costs ~30 us (a reference count per entry), and from one step
     to the next only the few envs that change phase, fall or reset change label."""
 
+    # Fewer envs than this are labelled afresh: the recycled array's bookkeeping costs ~3 us a call, a fresh array
+    # of 64 labels 0.2 us, of 1024 5 us.
+    DIRECT_BELOW = 512
+
     def __init__(self, names: np.ndarray) -> None:
         self._names = names
         self._sets: list[tuple[np.ndarray]] = []  # 1-tuples, as _most_references counts them
         self._codes: list[np.ndarray] = []  # the codes each array was last built from
 
     def of(self, codes: np.ndarray) -> np.ndarray:
+        if codes.size < _Labels.DIRECT_BELOW:
+            return self._names[codes]
         for k, arrays in enumerate(self._sets):
             if _most_references(arrays) <= _UNREFERENCED and self._codes[k].shape == codes.shape:
                 changed = np.flatnonzero(codes != self._codes[k])

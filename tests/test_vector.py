@@ -205,14 +205,16 @@ def test_a_task_with_its_own_reward_terms_is_batched_through_its_methods():
     assert "reward_posture" in step[4]
 
 
-def test_results_the_caller_keeps_are_never_overwritten_by_later_steps():
+# 600 envs: the phase and fall labels in recycled arrays too (vector._Labels.DIRECT_BELOW), over episodes long
+# enough for walkers to come to rest (after 1-2 s under these torques).
+@pytest.mark.parametrize("num_envs, steps, max_episode_steps", [(8, 20, 5), (600, 300, 1000)])
+def test_results_the_caller_keeps_are_never_overwritten_by_later_steps(num_envs, steps, max_episode_steps):
     """The env hands a step's arrays out again only once nothing holds them (vector._Recycled)."""
-    num_envs = 8
-    envs = gym.make_vec("biped_envs/CompassGaitWalk-v0", num_envs=num_envs, max_episode_steps=5)
+    envs = gym.make_vec("biped_envs/CompassGaitWalk-v0", num_envs=num_envs, max_episode_steps=max_episode_steps)
     envs.reset(seed=0)
     rng = np.random.default_rng(0)
     kept, kept_views = [], []
-    for t in range(20):
+    for t in range(steps):
         step = envs.step(_actions(rng, num_envs, 1.0))
         if t % 4 == 0:  # the whole result, and a lone view of one table
             kept.append((step, copy.deepcopy(step)))
