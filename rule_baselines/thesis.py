@@ -45,7 +45,11 @@ Our extensions, each for a walker the thesis' own model does not cover:
 - **longer steps on MuJoCo** (``step_angle`` 0.3 rather than 0.25): a Recover task's full stop leaves the walker
   standing at the stance of its last heel strike, and the 0.25 gait struck at half-angle 0.14 — a half-width of
   0.14 m, under the 0.15 m toe, where neither the push-off onset nor the weight shift onto the front foot has any
-  margin (the report's restart table). The 0.3 gait strikes at 0.235.
+  margin (the report's restart table). The 0.3 gait strikes at 0.235. Not longer for the knee walkers: their 0.3
+  gait strikes at 0.214 (median), where a restart from rest slips, but 0.33 / 0.36 / 0.4 strike at only 0.226 /
+  0.242 / 0.259, more spread, and KneeWalkerRecover fell from 0.10 to 0.08 / 0.04 / 0.02 (seeds 100–149); of its
+  45 falls at 0.3, 17 follow a full stop and 32 a push (a backward push stalls it before mid-stance, it rolls back
+  and lands behind), and 40 a restart from rest.
 - **swing-leg retraction** (``retract``, off by default): once ahead of the stance foot the hip's damper acts on
   the swing foot's speed over the ground, so that it lands nearly at rest. It was on for the MuJoCo walkers while
   their slip rule counted the few milliseconds a soft impact takes to stop a landing foot as a slip; it also
