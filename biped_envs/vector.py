@@ -54,8 +54,8 @@ class CompassGaitVectorEnv(VectorEnv):
     ``terminated`` and ``truncated``, but the first observation of its next episode; the terminal observation is in
     ``infos["final_obs"]`` (an object array, ``None`` for the envs that did not end) and the terminal info in
     ``infos["final_info"]`` (a dict of arrays with its own ``_key`` masks, zeros and ``None`` for the envs that did
-    not end), entry for entry what Gymnasium's ``SyncVectorEnv`` returns in this mode. No step is wasted on a reset, and stable-baselines3's ``VecEnv`` convention is the same
-    (``agents.vec_env.SB3VecEnvAdapter``).
+    not end), entry for entry what Gymnasium's ``SyncVectorEnv`` returns in this mode. No step is wasted on a reset,
+    and stable-baselines3's ``VecEnv`` convention is the same (``agents.vec_env.SB3VecEnvAdapter``).
 
     ## Seeding
     ``reset(seed=s)`` gives env ``i`` the generator ``gymnasium.utils.seeding.np_random(s + i)``, what
@@ -480,7 +480,7 @@ _UNREFERENCED = _most_references((np.empty(1), np.empty(1)))
 
 def _masked(info: dict[str, Any], present: np.ndarray) -> dict[str, Any]:
     """``info`` (arrays over all the envs) as a Gymnasium vector-env info dict: each key with its ``_key`` mask
-    ``present`` (a copy each, as SyncVectorEnv gives them)."""
+    ``present`` (each its own array, as SyncVectorEnv gives them: the rows of one copy)."""
     infos: dict[str, Any] = {}
     masks = np.repeat(present[None, :], len(info), axis=0)  # one copy, a row each: ~20 copies cost 20-40 us
     for (key, value), mask in zip(info.items(), masks):

@@ -115,10 +115,16 @@ def come_to_rest(s):
 
 
 @njit(cache=True)
+def _swing_ankle_x(s, p):
+    """Position along the ground of the swing leg's ankle (on two feet: the rear one) from the stance ankle."""
+    L = p[LEG_LENGTH]
+    return L * (sincos(s[TH_ST])[0] - sincos(s[TH_SW])[0])
+
+
+@njit(cache=True)
 def _swap_legs(s, p):
     """Make the swing leg the stance leg (the configuration is unchanged; the stance ankle moves)."""
-    L = p[LEG_LENGTH]
-    s[STANCE_X] += L * (sincos(s[TH_ST])[0] - sincos(s[TH_SW])[0])
+    s[STANCE_X] += _swing_ankle_x(s, p)
     th1, dth1 = s[TH_ST], s[DTH_ST]
     s[TH_ST], s[DTH_ST] = s[TH_SW], s[DTH_SW]
     s[TH_SW], s[DTH_SW] = th1, dth1
@@ -161,12 +167,6 @@ def _back_landing(s, p):
         come_to_rest(s)
 
 
-@njit(cache=True)
-def _rear_ankle_x(s, p):
-    L = p[LEG_LENGTH]
-    return L * (sincos(s[TH_ST])[0] - sincos(s[TH_SW])[0])
-
-
 @njit(cache=True, _nrt=False)
 def _leave_rest(s, u, p):
     """Apply the statics of standing on two flat feet; returns True if the walker stays at rest."""
@@ -190,7 +190,7 @@ def _leave_rest(s, u, p):
         s[MODE] = PUSH_OFF
         s[BETA] = 0.0
         s[DBETA] = 0.0
-        s[TOE_X] = _rear_ankle_x(s, p) + toe
+        s[TOE_X] = _swing_ankle_x(s, p) + toe
         return False
     if rear_cop_times_n < -heel * rfy:
         _fall(s, FELL_ZMP)
@@ -318,7 +318,7 @@ def contact_summary_ws(s, u, p, ws):
         total = ffy + rfy
         if total <= 0.0:
             return 0.0, False
-        rear = _rear_ankle_x(s, p)
+        rear = _swing_ankle_x(s, p)
         z = (-tau_front - u[U_TRAILING_ANKLE] + rfy * rear) / total
         return z, rear - heel <= z <= toe
     return 0.0, False
