@@ -23,6 +23,29 @@ Our extensions, each for a walker the thesis' own model does not cover:
   accelerated, and braking the stance leg for it stalls the walker before the vertical. With a 0.20 m toe (the
   MuJoCo walkers' feet, ankle 0.10 m from the heel) the ZMP limits allow that brake, and without the guard the
   analytic walker with those feet walks 2 of 10 Walk episodes.
+- **vault push** (``vault_gain``, N·m per J; soft impacts only, 0: off): before mid-stance, while the stance leg
+  alone could not vault its foot (``stance_vault_margin`` < 0), the stance ankle pushes by ``vault_gain`` times the
+  shortfall (inside the foot's ZMP limits, as ever), or as the energy regulation wants if that is more; by
+  default the energy regulation's own gain. The total energy the regulation reads counts the swing leg's kinetic
+  energy, which the hip has just put there and the next heel strike takes away: while the hip swings the leg
+  forward it reads as a surplus, the vault guard then leaves the ankle idle, and the hip's reaction stalls the
+  stance leg before the vertical — on the footed MuJoCo walker's Walk gait at 0.09 rad/s and a vault margin of
+  −1.5 J every step (0.25 rad/s, −0.9 J with the push; seed 0). A backward push on the hip in that stall reverses
+  the walker with its swing foot already ahead or passing the stance foot, and a straight leg cannot step back
+  through it: it lands with its feet together and falls. Of the 16 falls of FootedWalkerRecover on seeds 100–149
+  without the push, 13 follow a backward push before mid-stance (12 of them through such a feet-together
+  landing), 2 a restart after a full stop (a short landing after the lift-off stalls, then a slip), 1 a forward
+  push. A 60 N, 0.1 s backward push 0.08 / 0.12 / 0.16 s after a heel strike fells the walker without the vault
+  push and not with it (tests/test_rules.py; over 30–60 N and delays 0–0.48 s, 12 of 52 such pushes fell it
+  without, 2 with). Success (``scripts/sweep_rule.py --first-seed 100 --settings "{'vault_gain': 0}" "{}"``):
+  FootedWalkerRecover 0.68 → 0.90 on seeds 100–149, 0.62 → 0.80 on 150–199; Walk and Start 1.00 either way on
+  both; KneeWalkerWalk and TorsoWalkerWalk 1.00 either way (100–149). Over seeds 100–199 the gain gives 0.65 /
+  0.75 / 0.79 / 0.85 / 0.81 / 0.77 / 0.67 at 0 / 10 / 15 / 20 / 25 / 30 / 40 (more push slips the foot).
+  Shifting the threshold from a margin of 0 to −1 / −0.5 / +0.5 / +1 J gave 0.64 / 0.82 / 0.66 / 0.65: the push
+  changes the gait's heel-strike stance, which a full stop keeps, and at +0.5 J 7 of the 16 falls are one and
+  the same failed restart from that stance. Not on the analytic walker: its instantaneous impact leaves the
+  stance leg a shallow stall (0.29 rad/s, −0.4 J), and CompassGaitRecover went 0.92 → 0.93 on seeds 100–199 with
+  other seeds falling (no gain shown), so it keeps its results.
 - **heel strike in progress**: both feet down while the walker moves (``rest_rate``), or the front leg turning
   faster than any push-off from rest makes it (``heel_strike_rate``), is a heel strike whose trailing foot has not
   left yet — MuJoCo's contacts take milliseconds where the analytic impact is instantaneous: the walker walks on.
@@ -100,7 +123,7 @@ class ThesisPolicy(RulePolicy):
                  vault_reserve: float = 2.0, rest_rate: float = 0.05,
                  heel_strike_rate: float = 0.75, retract: bool = False, soft_impacts: bool | None = None,
                  impact_settle_time: float | None = None, stop_unvaultable: bool | None = None,
-                 lift_reserve: float | None = 1.0, start_lean: float = 0.3) -> None:
+                 lift_reserve: float | None = 1.0, start_lean: float = 0.3, vault_gain: float | None = None) -> None:
         super().__init__(env)
         self.view = (ModelView(self.params) if self.limbs is None
                      else KneeModelView(self.params, env.unwrapped.walker_params, self.limbs))
@@ -131,6 +154,9 @@ class ThesisPolicy(RulePolicy):
         self.vault_reserve = check_range("vault_reserve", vault_reserve, -1e6, 1e6)
         self.rest_rate = check_range("rest_rate", rest_rate, 0.0, 1e3)
         self.heel_strike_rate = check_range("heel_strike_rate", heel_strike_rate, 0.0, 1e3)
+        if vault_gain is None:  # the energy regulation's gain, on soft impacts (module docstring, vault push)
+            vault_gain = self.energy_gain if self.soft_impacts else 0.0
+        self.vault_gain = check_range("vault_gain", vault_gain, 0.0, 1e4)
         if target_energy is None:
             target_energy = self._energy_of(THESIS_VIRTUAL_SLOPE_STATE)
         self.target_energy = check_range("target_energy", target_energy, 0.0, 1e6)
@@ -146,6 +172,15 @@ class ThesisPolicy(RulePolicy):
         any more and rolls back — then behind, so that it lands on both feet and restarts (our extension)."""
         rolling_back = obs[OBS_TH_ST] < 0.0 and self.view.energy() < self.view.vault_energy()
         return self.swing.step_angle if rolling_back else -self.swing.step_angle
+
+    def vault_push(self, obs: np.ndarray, wanted: float) -> float:
+        """Single support before mid-stance: while the stance leg alone could not vault its foot
+        (``stance_vault_margin`` < 0), the stance ankle pushes by ``vault_gain`` times the shortfall (J), or by what
+        the energy regulation wants if that is more (module docstring, vault push)."""
+        if self.vault_gain == 0.0 or obs[OBS_TH_ST] >= 0.0:
+            return wanted
+        shortfall = -self.view.stance_vault_margin()
+        return max(wanted, self.vault_gain * shortfall) if shortfall > 0.0 else wanted
 
     def heel_strike_in_progress(self, obs: np.ndarray, phase: str) -> bool:
         """Both feet down, but the walker is not standing or pushing off: its feet flat while the legs move
@@ -224,6 +259,7 @@ class ThesisPolicy(RulePolicy):
             wanted = self.energy_gain * (self.target_energy - self.view.energy())
             if wanted < 0.0 and obs[OBS_TH_ST] < 0.0 and self.view.stance_vault_margin() < self.vault_reserve:
                 wanted = 0.0  # braking before mid-stance would stall the vault: the surplus is in the swing leg
+            wanted = self.vault_push(obs, wanted)
             hip = hip_torque_inside_cone(self.view, self.swing_hip_torque(obs), 0.0, self.push.friction_margin)
             ankle = ankle_torque_inside_foot(self.view, hip, wanted, self.zmp_margin)
             return np.array([hip, ankle, 0.0])

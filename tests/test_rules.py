@@ -1,6 +1,7 @@
 """Each thesis rule does what it claims on the env it is meant for (rule_baselines)."""
 
 import math
+from dataclasses import dataclass
 
 import gymnasium as gym
 import numpy as np
@@ -11,7 +12,7 @@ import rule_baselines
 from biped_envs import analysis
 from biped_envs.evaluation import episode_actor
 from biped_envs.models.params import CompassGaitParams
-from biped_envs.tasks import THESIS_VIRTUAL_SLOPE_STATE
+from biped_envs.tasks import THESIS_VIRTUAL_SLOPE_STATE, WalkTask
 
 
 def run_episode(env, policy, seed, max_steps=None, on_step=None):
@@ -289,3 +290,45 @@ def test_thesis_memory_works_through_sb3_evaluate_policy():
     policy = rule_baselines.make("thesis", venv.envs[0])
     _, lengths = evaluate_policy(policy, venv, n_eval_episodes=2, return_episode_rewards=True)
     assert lengths == [1000, 1000]
+
+
+@dataclass
+class _PushedWalk(WalkTask):
+    """Walk with one horizontal push on the hip of ``force`` N for 0.1 s from ``push_start`` s (set while running)."""
+
+    force: float = 0.0
+    push_start: float = math.inf
+
+    def push_force(self, time, rng):
+        return self.force if self.push_start <= time < self.push_start + 0.1 - 1e-9 else 0.0
+
+
+@pytest.mark.parametrize("delay", [0.08, 0.12, 0.16])
+def test_thesis_vault_push_survives_a_backward_push_in_early_stance(delay):
+    """A 60 N backward push for 0.1 s, ``delay`` s after the footed walker's third heel strike, while the hip swings
+    the leg forward and the stance leg slows before mid-stance: with the vault push (``vault_gain``) the stance
+    ankle pushes while the stance leg alone could not vault its foot, and the walker walks on; without it
+    (``vault_gain=0``) the energy regulation, which counts the swing leg's kinetic energy, leaves the ankle idle,
+    the walker stalls, rolls back and slips."""
+    outcomes = {}
+    for gain in (None, 0.0):
+        task = _PushedWalk(force=-60.0)
+        env = gym.make("biped_envs/FootedWalkerWalk-v0", task=task, max_episode_steps=500)
+        policy = rule_baselines.make("thesis", env, vault_gain=gain)
+        strikes = 0
+
+        def on_step(obs, info):
+            nonlocal strikes
+            strikes += info["heel_strike"]
+            if info["heel_strike"] and strikes == 3:
+                task.push_start = env.unwrapped._time + delay
+
+        info = run_episode(env, policy, seed=0, on_step=on_step)
+        assert task.push_start < 3.0
+        outcomes[gain] = info["fall_reason"]
+    assert outcomes == {None: "", 0.0: "slip"}
+
+
+def test_thesis_vault_gain_is_checked():
+    with pytest.raises(ValueError, match="vault_gain"):
+        rule_baselines.make("thesis", gym.make("biped_envs/FootedWalkerWalk-v0"), vault_gain=-1.0)
