@@ -45,8 +45,8 @@ Our extensions, each for a walker the thesis' own model does not cover:
   either way (100–149). Over seeds 100–199 the gain gives 0.65 / 0.75 / 0.79 / 0.85 / 0.81 / 0.77 / 0.67 at
   0 / 10 / 15 / 20 / 25 / 30 / 40 (more push slips the foot). Shifting the threshold from a margin of 0 to
   −1 / −0.5 / +0.5 / +1 J gave 0.64 / 0.82 / 0.66 / 0.65: the push changes the gait's heel-strike stance, which
-  a full stop keeps, and at +0.5 J 7 of the 16 falls (seeds 100–149) are one and the same failed restart from
-  that stance. Not on the analytic walker: its instantaneous impact leaves the
+  a full stop keeps, and at +0.5 J 6 of the 16 falls (seeds 100–149) are one and the same failed restart from
+  that stance, ending in the identical state. Not on the analytic walker: its instantaneous impact leaves the
   stance leg a shallow stall (0.29 rad/s, −0.4 J), and CompassGaitRecover went 0.92 → 0.93 on seeds 100–199 with
   other seeds falling (no gain shown), so it keeps its results.
 - **heel strike in progress**: both feet down while the walker moves (``rest_rate``), or the front leg turning
