@@ -72,6 +72,12 @@ class RulePolicy:
         """Torso walkers: the pitch (rad, forward > 0) the torso is servoed to; upright by default."""
         return 0.0
 
+    def limb_torques(self, obs: np.ndarray, leg_torques: np.ndarray, extra: int, memory) -> np.ndarray:
+        """Knee and torso walkers: the actuator torques for the rule's (saturated) leg torques, from the limb law;
+        ``memory``: the rule's memory after this step (None for memoryless rules)."""
+        return self.limbs.torques(obs, leg_torques, extra, lift_trailing=self.trailing_foot_leaves(obs),
+                                  torso_lean=self.torso_lean(obs))
+
     def initial_memory(self) -> np.ndarray:
         """The memory of one env at the start of an episode."""
         return np.zeros(self.memory_size)
@@ -90,8 +96,7 @@ class RulePolicy:
             if extra:
                 # The limb law reacts to the hip torque the actuator will apply: the rule's, saturated.
                 applied = np.clip(torques, -self.torque_limits[:N_LEG_TORQUES], self.torque_limits[:N_LEG_TORQUES])
-                torques = self.limbs.torques(row, applied, extra, lift_trailing=self.trailing_foot_leaves(row),
-                                             torso_lean=self.torso_lean(row))
+                torques = self.limb_torques(row, applied, extra, None if memory is None else memory[i])
             actions[i] = self.normalise(torques)
         if memory is not None:
             state = memory if obs.ndim == 2 else memory[0]

@@ -12,6 +12,7 @@ import numpy as np
 from biped_envs.models.params import check_range
 from rule_baselines.knee_model import KneeSingleSupport
 from rule_baselines.limbs import (
+    OBS_DOUBLE,
     OBS_DSWING_KNEE,
     OBS_DTH_ST,
     OBS_DTH_SW,
@@ -23,7 +24,7 @@ from rule_baselines.limbs import (
     KneeGait,
 )
 from rule_baselines.model_view import REST, ModelView
-from rule_baselines.push_off import PushOffLaw, shrink_into
+from rule_baselines.push_off import PushOffLaw, ankle_torque_inside_foot, hip_torque_inside_cone, shrink_into
 
 
 class KneePushOffLaw(PushOffLaw):
@@ -111,3 +112,131 @@ class KneeModelView(ModelView):
         torso = self.limbs.torso_torque(obs) if self.body.has_torso else 0.0
         forces = self.body.forces(stance_ankle, hip, knee, torso)
         return self.body.reaction(self._angles, self._rates, forces)
+
+
+#: Stages of the re-step (kept in the rule's memory): none; lifting the front foot; swinging it out; pushing off
+#: from the wider stance it landed in.
+IDLE, LIFT, SWING, PUSH = 0.0, 1.0, 2.0, 3.0
+
+
+def mirrored(obs: np.ndarray) -> np.ndarray:
+    """``obs`` (both feet down, the front leg labelled stance) as single support on the rear leg: what the env will
+    report once the front foot has left the ground."""
+    out = np.array(obs, dtype=np.float64)
+    out[[OBS_TH_ST, OBS_TH_SW, OBS_DTH_ST, OBS_DTH_SW]] = obs[[OBS_TH_SW, OBS_TH_ST, OBS_DTH_SW, OBS_DTH_ST]]
+    out[4:8] = 0.0  # no rear-foot pitch, single support, no raised heel
+    if len(obs) > OBS_SWING_KNEE:
+        out[[8, 9, 10, 11]] = obs[[9, 8, 11, 10]]
+    return out
+
+
+class KneeReStep:
+    """The re-step: from a stance too narrow for rule 1, step the front foot out to a wider one and push off there.
+
+    Stages (:meth:`stage`): ``LIFT`` — both feet down, the rear ankle takes the weight and the front knee lifts its
+    foot; ``SWING`` — the env now labels the rear leg the stance leg: the hip carries the front foot forward to
+    the stance half-angle ``half_angle``, its knee bent for ``clearance`` and straightening over the last ``ramp``
+    before the target, while the rear ankle holds the centre of mass as far as its foot allows; ``PUSH`` — both feet
+    down again, at least ``landed_fraction`` of the way out: rule 1's push-off from there, with both knees straight,
+    even though the walker is moving (the landing is no heel strike to walk on from: the walker has too little
+    energy to vault its new front foot), until rule 1 ends and the rule's own lift-off takes over.
+
+    Args:
+        view: the rule's :class:`KneeModelView`.
+        limbs: the rule's knee gait.
+        swing: the rule's hip servo (rule_baselines.push_off.SwingLaw).
+        push: the rule's push-off law.
+        half_angle: the stance half-angle (rad) the front foot steps out to.
+        zmp_margin, friction_margin: the rule's; the rear foot's centre of pressure and reaction stay inside them.
+        hold_damping: the rear ankle's damping (N·m·s/rad) of the walker's fall over the rear foot.
+        ramp: how far (rad) from its target the stepping foot starts to come down.
+        landed_fraction: how far out (of ``half_angle``) the foot must be when it is down again to count as landed
+            (nearer in it was set down by a bounce and is lifted again).
+    """
+
+    def __init__(self, view: KneeModelView, limbs: KneeGait, swing, push, half_angle: float, zmp_margin: float,
+                 friction_margin: float, hold_damping: float = 20.0, ramp: float = 0.08,
+                 landed_fraction: float = 0.9) -> None:
+        self.view, self.limbs, self.swing, self.push = view, limbs, swing, push
+        self.half_angle = check_range("restep", half_angle, 0.0, 0.6, low_open=True)
+        self.zmp_margin, self.friction_margin = zmp_margin, friction_margin
+        self.hold_damping = check_range("hold_damping", hold_damping, 0.0, 1e4)
+        self.ramp = check_range("ramp", ramp, 0.0, 1.0, low_open=True)
+        self.landed_fraction = check_range("landed_fraction", landed_fraction, 0.0, 1.0)
+        p = view.params
+        self.weight = p.total_mass * p.gravity
+
+    def stage(self, obs: np.ndarray, stage: float, wanted: bool) -> float:
+        """The stage after this observation, from the last one; ``wanted``: a re-step should begin (idle only)."""
+        double = obs[OBS_DOUBLE] > 0.5
+        if stage == LIFT and not double:
+            return SWING
+        if stage == SWING and double:
+            return PUSH if self.stepped_out(obs) else LIFT  # short of the target it was a bounce: lift it again
+        if stage == PUSH and not double:
+            # The landing foot bounced off (the rear foot stands alone again: swing on), or the rear foot lifted.
+            return SWING if obs[OBS_TH_ST] > obs[OBS_TH_SW] else IDLE
+        if stage == PUSH:
+            self.view.load(obs)
+            return IDLE if self.push.finished(obs) else PUSH
+        if stage == IDLE and wanted:
+            return LIFT
+        return stage
+
+    def stepped_out(self, obs: np.ndarray) -> bool:
+        """Both feet down (the front leg labelled stance) at least ``landed_fraction`` of the way out."""
+        return obs[OBS_TH_SW] - obs[OBS_TH_ST] >= 2.0 * self.landed_fraction * self.half_angle
+
+    def target(self, obs: np.ndarray) -> float:
+        """The stepping leg's angle that puts the feet ``half_angle`` apart (single support on the rear leg)."""
+        return obs[OBS_TH_ST] - 2.0 * self.half_angle
+
+    def single_support_leg_torques(self, obs: np.ndarray) -> tuple[float, float]:
+        """Hip and rear-ankle torques, ``obs`` read as single support on the rear leg: the hip servoes the front leg
+        to its target; the rear ankle holds the centre of mass where it is (its gravity moment and the hip's
+        reaction, damped), as far as the rear foot's centre of pressure can go. In a narrow stance the centre of
+        mass is near the rear toe, and the stepping foot (2 kg) moving out takes it further: the walker leans
+        forward over the rear foot as it steps."""
+        view = self.view
+        view.load(obs)
+        hip = hip_torque_inside_cone(view, self.swing.torque(obs, self.target(obs)), 0.0, self.friction_margin)
+        hold = hip - self.weight * view.centre_of_mass_x() - self.hold_damping * obs[OBS_DTH_ST]
+        return hip, ankle_torque_inside_foot(view, hip, hold, self.zmp_margin)
+
+    def knee_target(self, obs: np.ndarray) -> float:
+        """The stepping knee flexes to carry its foot ``clearance`` above the ground, coming down over the last
+        ``ramp`` before the target, where the leg straightens onto the ground."""
+        to_go = obs[OBS_TH_SW] - self.target(obs)
+        height = self.limbs.clearance * min(1.0, to_go / self.ramp) - 0.01
+        return self.limbs.flexion_for_ankle_height(obs, height)
+
+    def leg_torques(self, obs: np.ndarray, stage: float) -> np.ndarray:
+        """The rule's leg torques ``[hip, stance ankle, trailing ankle]`` in the env's labels. Lifting (both feet
+        down, the front leg still labelled stance): those of the mirrored observation, the hip's sign flipped and
+        the rear ankle the trailing one. Pushing: rule 1's rear ankle alone."""
+        if stage == PUSH:
+            return np.array([0.0, 0.0, self.push.rear_ankle_torque(obs, self.view.load(obs))])
+        if stage == LIFT:
+            hip, ankle = self.single_support_leg_torques(mirrored(obs))
+            return np.array([-hip, 0.0, ankle])
+        hip, ankle = self.single_support_leg_torques(obs)
+        return np.array([hip, ankle, 0.0])
+
+    def limb_torques(self, obs: np.ndarray, leg_torques: np.ndarray, stage: float, n: int) -> np.ndarray:
+        """Every actuator torque for the (saturated) leg torques of :meth:`leg_torques`. Lifting and swinging: the
+        rear knee locked straight, the front knee servoed to :meth:`knee_target` under the hip torque (the knee
+        gait's swing servo), the torso upright. Pushing: both knees straight, as in the knee gait's double support,
+        even where a bounce lifts a foot for a control step."""
+        if stage == PUSH:
+            down = np.array(obs, dtype=np.float64)
+            down[OBS_DOUBLE] = 1.0
+            return self.limbs.torques(down, leg_torques, n)
+        lifting = stage == LIFT
+        single = mirrored(obs) if lifting else obs
+        hip = -leg_torques[0] if lifting else leg_torques[0]
+        hip, front_knee = self.limbs.swing_torques(single, hip, self.knee_target(single))
+        torso = self.limbs.torso_torque(single) if n > 2 else 0.0
+        rear_knee = -self.limbs.knee_hold + min(0.0, -hip - torso)
+        if lifting:
+            return np.array([-hip, leg_torques[1], leg_torques[2], front_knee, rear_knee, torso][:3 + n])
+        return np.array([hip, leg_torques[1], leg_torques[2], rear_knee, front_knee, torso][:3 + n])

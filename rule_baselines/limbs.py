@@ -201,18 +201,23 @@ class KneeGait:
         ahead = obs[OBS_TH_ST] - obs[OBS_TH_SW]  # > 0 once the swing foot is ahead of the stance foot
         if ahead <= 0.0:
             return min(self.max_flexion, self.leg.flexion_for_length(self.leg_length - self.clearance))
-        height = self.clearance * (1.0 - ahead / self.extend_angle)
+        return self.flexion_for_ankle_height(obs, self.clearance * (1.0 - ahead / self.extend_angle))
+
+    def flexion_for_ankle_height(self, obs: np.ndarray, height: float) -> float:
+        """The swing knee's flexion that holds its ankle ``height`` above the stance ankle at the swing leg's angle
+        (at most ``max_flexion``; 0 where even the straight leg does not reach down there)."""
         hip_height = self.leg_length * math.cos(obs[OBS_TH_ST])
         length = (hip_height - height) / max(math.cos(obs[OBS_TH_SW]), 1e-3)
         return min(self.max_flexion, self.leg.flexion_for_length(length))
 
-    def swing_torques(self, obs: np.ndarray, hip: float) -> tuple[float, float]:
+    def swing_torques(self, obs: np.ndarray, hip: float, target: float | None = None) -> tuple[float, float]:
         """Hip and knee torques of the swing leg: the knee torque that gives the knee its PD acceleration under the
         hip torque ``hip``, and ``hip`` itself unless that knee torque is beyond the knee's limit; then the hip
         torque is shrunk until the knee can follow it (a saturated knee lets the thigh run ahead, and the flexion
-        overshoots: 0.96 rad for a 0.49 rad target in the first step of KneeWalkerStart seed 100)."""
+        overshoots: 0.96 rad for a 0.49 rad target in the first step of KneeWalkerStart seed 100). ``target``: the
+        knee's flexion target, :meth:`swing_knee_target` by default."""
         q, dq = obs[OBS_SWING_KNEE], obs[OBS_DSWING_KNEE]
-        target = self.swing_knee_target(obs)
+        target = self.swing_knee_target(obs) if target is None else target
         offset, slope = self.leg.line_offset(q)
         phi = obs[OBS_TH_SW] - offset
         dphi = obs[OBS_DTH_SW] - slope * dq

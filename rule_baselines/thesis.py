@@ -92,6 +92,27 @@ Our extensions, each for a walker the thesis' own model does not cover:
   and the rear heel rises. Stances of half-angle 0.234–0.269 stood still for the whole episode without it. In a
   stance narrower than the toe the lean replaces the weight shift onto the front foot: with the knee walkers'
   0.10 m heel the centre of mass is behind the front heel there, and the weight shift rolled the walker backwards.
+- **re-step** (``restep``, knee and torso walkers; None: off): standing where rule 1's onset would lift the front
+  foot (half-angle up to 0.22), the walker first steps the front foot out to the half-angle ``restep`` (0.3), as a
+  person steps into a wider stance before pushing off (rule_baselines.knee_thesis.KneeReStep): the rear ankle
+  takes the weight (the rear toe is near the centre of mass in such a stance, where the front heel is 0.10 m
+  ahead of it), the front knee lifts its foot, the hip carries it out and it comes down straight-kneed; from the
+  wider stance rule 1 pushes off. The walker leans forward over the rear foot meanwhile (the centre of mass passes
+  the rear toe by a few cm, the 2 kg foot's move outward adds 2 cm more), so it lands moving (0.3–0.5 rad/s) but
+  with far too little energy to vault its new front foot: the landing is no heel strike to walk on from, and the
+  push-off starts at once, from the moving walker. Started from rest at each half-angle 0.10–0.32 (seed 0, the
+  report's restart table) the knee walker starts from 19 of the 23 stances, against 8 without (all of
+  0.11–0.23 but 0.16; 0.24 and 0.25 still slip: there the onset does not lift the front foot and no re-step is
+  taken, and re-stepping from them slipped too). Success on seeds 100–149 (``scripts/sweep_rule.py --envs
+  biped_envs/KneeWalkerStart-v0 biped_envs/KneeWalkerRecover-v0 --first-seed 100 --settings "{'restep':
+  None}" ...``): KneeWalkerStart 0.64 without, 0.82 / 0.86 / 0.68 at ``restep`` 0.28 / 0.3 / 0.32;
+  KneeWalkerRecover 0.10 → 0.14 (30 of its 43 falls at 0.3 follow a push with no full stop before); TorsoWalkerStart
+  0.78 → 0.90, TorsoWalkerRecover 0.62 → 0.70; KneeWalkerWalk and TorsoWalkerWalk stay 1.00. Tried and dropped:
+  stopping after the landing and restarting from rest (the walker rocks between its feet, each foot lifting in
+  turn; 0.84 at 0.3 with an ankle damper of 100 N·m·s/rad to settle it), pushing with the rear ankle to the gait's
+  energy while the front foot swings (it landed at 0.9 rad/s on a still-bent knee, which buckled: 8 of 23 stances),
+  and a hip torque that waits for the foot to clear the ground (the foot hardly moved while the walker fell
+  forward: 13 of 23).
 """
 
 from __future__ import annotations
@@ -101,7 +122,7 @@ import numpy as np
 from biped_envs.models.params import check_range
 from biped_envs.tasks import THESIS_VIRTUAL_SLOPE_STATE
 from rule_baselines.base import OBS_DTH_ST, OBS_DTH_SW, OBS_TH_ST, OBS_TH_SW, OBS_TORSO, RulePolicy
-from rule_baselines.knee_thesis import KneeModelView, KneePushOffLaw
+from rule_baselines.knee_thesis import IDLE, KneeModelView, KneePushOffLaw, KneeReStep
 from rule_baselines.model_view import PUSH_OFF, REST, SINGLE, ModelView
 from rule_baselines.push_off import (
     PushOffLaw,
@@ -126,7 +147,8 @@ class ThesisPolicy(RulePolicy):
                  vault_reserve: float = 2.0, rest_rate: float = 0.05,
                  heel_strike_rate: float = 0.75, retract: bool = False, soft_impacts: bool | None = None,
                  impact_settle_time: float | None = None, stop_unvaultable: bool | None = None,
-                 lift_reserve: float | None = 1.0, start_lean: float = 0.3, vault_gain: float | None = None) -> None:
+                 lift_reserve: float | None = 1.0, start_lean: float = 0.3, vault_gain: float | None = None,
+                 restep: float | None = 0.3) -> None:
         super().__init__(env)
         self.view = (ModelView(self.params) if self.limbs is None
                      else KneeModelView(self.params, env.unwrapped.walker_params, self.limbs))
@@ -151,6 +173,15 @@ class ThesisPolicy(RulePolicy):
         self.settle_steps = int(round(settle / env.unwrapped.dt))
         # Only a rule that settles needs to remember the last heel strike.
         self.memory_size = 3 if self.settle_steps else 0
+        # Knee walkers in a stance too narrow for rule 1 step the front foot out first (KneeReStep); the stage of
+        # that manoeuvre joins the memory.
+        self.restep = None
+        if restep is not None:
+            check_range("restep", restep, 0.0, 0.6, low_open=True)
+        if restep is not None and self.limbs is not None:
+            self.restep = KneeReStep(self.view, self.limbs, self.swing, self.push, restep, zmp_margin,
+                                     friction_margin)
+            self.memory_size = 4
         self.start_lean = check_range("start_lean", start_lean, 0.0, 0.8)
         self.energy_gain = check_range("energy_gain", energy_gain, 0.0, 1e4)
         self.zmp_margin = check_range("zmp_margin", zmp_margin, 0.0, 1.0, low_open=True)
@@ -231,8 +262,21 @@ class ThesisPolicy(RulePolicy):
         return self.start_lean > 0.0 and len(obs) > OBS_TORSO
 
     def initial_memory(self) -> np.ndarray:
-        # (θ_st and θ_sw at the last control step, control steps since the last heel strike)
-        return np.array([0.0, 0.0, float(self.settle_steps)])
+        # (θ_st and θ_sw at the last control step, control steps since the last heel strike[, re-step stage])
+        memory = [0.0, 0.0, float(self.settle_steps)]
+        return np.array(memory + [IDLE] if self.restep is not None else memory)
+
+    def wants_restep(self, obs: np.ndarray) -> bool:
+        """Standing at rest (flat feet, legs still) where rule 1's onset would lift the front foot."""
+        phase = self.view.load(obs)
+        if phase != REST or abs(obs[OBS_DTH_ST]) + abs(obs[OBS_DTH_SW]) > self.rest_rate:
+            return False
+        return self.push.lifts_front_foot()
+
+    def limb_torques(self, obs: np.ndarray, leg_torques: np.ndarray, extra: int, memory) -> np.ndarray:
+        if self.restep is None or memory is None or memory[3] == IDLE:
+            return super().limb_torques(obs, leg_torques, extra, memory)
+        return self.restep.limb_torques(obs, leg_torques, memory[3], extra)
 
     def torques_with_memory(self, obs: np.ndarray, memory: np.ndarray) -> np.ndarray:
         theta_st, theta_sw = obs[OBS_TH_ST], obs[OBS_TH_SW]
@@ -242,6 +286,10 @@ class ThesisPolicy(RulePolicy):
         kept = abs(theta_st - memory[0]) + abs(theta_sw - memory[1])
         memory[2] = 0.0 if swapped < kept else memory[2] + 1.0
         memory[0], memory[1] = theta_st, theta_sw
+        if self.restep is not None:
+            memory[3] = self.restep.stage(obs, memory[3], memory[3] == IDLE and self.wants_restep(obs))
+            if memory[3] != IDLE:
+                return self.restep.leg_torques(obs, memory[3])
         torques = self.torques(obs)
         if memory[2] < self.settle_steps:
             torques[0] = 0.0

@@ -332,3 +332,26 @@ def test_thesis_vault_push_survives_a_backward_push_in_early_stance(delay):
 def test_thesis_vault_gain_is_checked():
     with pytest.raises(ValueError, match="vault_gain"):
         rule_baselines.make("thesis", gym.make("biped_envs/FootedWalkerWalk-v0"), vault_gain=-1.0)
+
+
+def test_thesis_re_steps_the_knee_walker_out_of_a_narrow_stance():
+    """Standing at half-angle 0.20 rule 1's push-off onset would lift the knee walker's front foot and its centre
+    of mass is behind the front heel (no weight shift either): the rule steps the front foot out first — the
+    rear leg alone on the ground, the front foot landing at least 0.9 × 0.3 out — and then starts and walks
+    (without the re-step, ``restep=None``, it slips at once)."""
+    alpha = 0.20
+    env = gym.make("biped_envs/KneeWalkerStart-v0", init_state=np.array([-alpha, alpha, 0.0, 0.0]))
+    stances = []
+
+    def note_landing(obs, info):
+        if info["heel_strike"] and not stances:
+            stances.append(0.5 * (obs[1] - obs[0]))
+
+    info = run_episode(env, rule_baselines.make("thesis", env), seed=0, on_step=note_landing)
+    assert info["is_success"] and stances[0] >= 0.27
+    info = run_episode(env, rule_baselines.make("thesis", env, restep=None), seed=0)
+    assert info["fall_reason"] == "slip"
+    with pytest.raises(ValueError, match="restep"):
+        rule_baselines.make("thesis", env, restep=-0.1)
+    footed = rule_baselines.make("thesis", gym.make("biped_envs/FootedWalkerStart-v0"))
+    assert footed.restep is None and footed.memory_size == 3
