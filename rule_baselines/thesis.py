@@ -106,13 +106,20 @@ Our extensions, each for a walker the thesis' own model does not cover:
   taken, and re-stepping from them slipped too). Success on seeds 100–149 (``scripts/sweep_rule.py --envs
   biped_envs/KneeWalkerStart-v0 biped_envs/KneeWalkerRecover-v0 --first-seed 100 --settings "{'restep':
   None}" ...``): KneeWalkerStart 0.64 without, 0.82 / 0.86 / 0.68 at ``restep`` 0.28 / 0.3 / 0.32;
-  KneeWalkerRecover 0.10 → 0.14 (30 of its 43 falls at 0.3 follow a push with no full stop before); TorsoWalkerStart
-  0.78 → 0.90, TorsoWalkerRecover 0.62 → 0.70; KneeWalkerWalk and TorsoWalkerWalk stay 1.00. Tried and dropped:
+  KneeWalkerRecover 0.10 → 0.14; TorsoWalkerStart 0.78 → 0.90, TorsoWalkerRecover 0.62 → 0.70; KneeWalkerWalk and
+  TorsoWalkerWalk stay 1.00. Confirmed on seeds 150–199: 0.54 → 0.88, 0.10 → 0.28, 0.70 → 0.86, 0.70 → 0.76 (Walk
+  1.00); on the report's seeds 0–49: 0.60 → 0.84, 0.16 → 0.24, 0.70 → 0.80, 0.62 → 0.78 (Walk 1.00). What is left:
+  KneeWalkerStart's falls (seeds 100–199) are slips after the ordinary push-off from 0.22–0.27, the swing leg far
+  behind at lift-off and the hip saturated; 26 of KneeWalkerRecover's 43 falls (seeds 100–149) follow a push with
+  no full stop before, and 3 a re-step begun in the first control steps after a full stop, while the contacts
+  still settle (the front foot bounces up, the swing stage's hip torque then slides it). Tried and dropped:
   stopping after the landing and restarting from rest (the walker rocks between its feet, each foot lifting in
   turn; 0.84 at 0.3 with an ankle damper of 100 N·m·s/rad to settle it), pushing with the rear ankle to the gait's
   energy while the front foot swings (it landed at 0.9 rad/s on a still-bent knee, which buckled: 8 of 23 stances),
-  and a hip torque that waits for the foot to clear the ground (the foot hardly moved while the walker fell
-  forward: 13 of 23).
+  a hip torque that waits for the foot to clear the ground (the foot hardly moved while the walker fell
+  forward: 13 of 23), a 0.05 or 0.1 s wait on both feet before lifting (KneeWalkerStart 0.84 / 0.84, Recover
+  0.12 / 0.12), re-stepping from every stance narrower than 0.255 (0.78; with the foot coming down over 0.16 or
+  0.25 rad rather than 0.08: 0.82 / 0.84; the 0.16 rad descent alone: 0.86).
 """
 
 from __future__ import annotations
