@@ -105,8 +105,8 @@ Our extensions, each for a walker the thesis' own model does not cover:
   0.11–0.23 but 0.16; 0.24 and 0.25 still slip: there the onset does not lift the front foot and no re-step is
   taken, and re-stepping from them slipped too). Success on seeds 100–149 (``scripts/sweep_rule.py --envs
   biped_envs/KneeWalkerStart-v0 biped_envs/KneeWalkerRecover-v0 --first-seed 100 --settings "{'restep':
-  None}" ...``): KneeWalkerStart 0.64 without, 0.82 / 0.86 / 0.68 at ``restep`` 0.28 / 0.3 / 0.32;
-  KneeWalkerRecover 0.10 → 0.14; TorsoWalkerStart 0.78 → 0.90, TorsoWalkerRecover 0.62 → 0.70; KneeWalkerWalk and
+  None}" ...``): KneeWalkerStart 0.64 without, 0.82 / 0.84 / 0.86 / 0.82 / 0.68 at ``restep`` 0.28 / 0.29 / 0.3 /
+  0.31 / 0.32; KneeWalkerRecover 0.10 → 0.14 (0.16 / 0.16 / 0.14 / 0.12 / 0.12); TorsoWalkerStart 0.78 → 0.90, TorsoWalkerRecover 0.62 → 0.70; KneeWalkerWalk and
   TorsoWalkerWalk stay 1.00. Confirmed on seeds 150–199: 0.54 → 0.88, 0.10 → 0.28, 0.70 → 0.86, 0.70 → 0.76 (Walk
   1.00); on the report's seeds 0–49: 0.60 → 0.84, 0.16 → 0.24, 0.70 → 0.80, 0.62 → 0.78 (Walk 1.00). What is left:
   KneeWalkerStart's falls (seeds 100–199) are slips after the ordinary push-off from 0.22–0.27, the swing leg far
@@ -119,7 +119,8 @@ Our extensions, each for a walker the thesis' own model does not cover:
   a hip torque that waits for the foot to clear the ground (the foot hardly moved while the walker fell
   forward: 13 of 23), a 0.05 or 0.1 s wait on both feet before lifting (KneeWalkerStart 0.84 / 0.84, Recover
   0.12 / 0.12), re-stepping from every stance narrower than 0.255 (0.78; with the foot coming down over 0.16 or
-  0.25 rad rather than 0.08: 0.82 / 0.84; the 0.16 rad descent alone: 0.86).
+  0.25 rad rather than 0.08: 0.82 / 0.84; the 0.16 rad descent alone: 0.86), no hip torque until the front foot is
+  off the ground (Start / Recover 0.86 / 0.18 on seeds 100–149 but 0.86 / 0.20 on 150–199, TorsoWalkerStart 0.84).
 """
 
 from __future__ import annotations
