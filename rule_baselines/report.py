@@ -207,7 +207,8 @@ def write_report(out: Path, episodes: int) -> None:
         "1.05 × the assisted onset is inside the ankle limit. Below α = asin(toe / L) the onset lifts the front",
         "foot instead, and the weight shift onto the front foot needs its centre of pressure L sin α behind the",
         "ankle: on a foot whose heel is shorter than its toe (Table 6.1's, on the knee and torso walkers: 0.10 m",
-        "heel, 0.20 m toe) no stance with heel < L sin α < toe can start with rule 1.",
+        "heel, 0.20 m toe) no stance with heel < L sin α < toe can start with rule 1 alone. There the `thesis`",
+        "rule first steps the front foot out to a wider stance (its re-step) and then pushes off.",
         "",
         "| env | toe (m) | heel (m) | limit (N·m) | " + " | ".join(f"α = {a:.2f}" for a in onsets[0]["half_angles"])
         + " | startable |",

@@ -106,9 +106,10 @@ Our extensions, each for a walker the thesis' own model does not cover:
   taken, and re-stepping from them slipped too). Success on seeds 100–149 (``scripts/sweep_rule.py --envs
   biped_envs/KneeWalkerStart-v0 biped_envs/KneeWalkerRecover-v0 --first-seed 100 --settings "{'restep':
   None}" ...``): KneeWalkerStart 0.64 without, 0.82 / 0.84 / 0.86 / 0.82 / 0.68 at ``restep`` 0.28 / 0.29 / 0.3 /
-  0.31 / 0.32; KneeWalkerRecover 0.10 → 0.14 (0.16 / 0.16 / 0.14 / 0.12 / 0.12); TorsoWalkerStart 0.78 → 0.90, TorsoWalkerRecover 0.62 → 0.70; KneeWalkerWalk and
-  TorsoWalkerWalk stay 1.00. Confirmed on seeds 150–199: 0.54 → 0.88, 0.10 → 0.28, 0.70 → 0.86, 0.70 → 0.76 (Walk
-  1.00); on the report's seeds 0–49: 0.60 → 0.84, 0.16 → 0.24, 0.70 → 0.80, 0.62 → 0.78 (Walk 1.00). What is left:
+  0.31 / 0.32; KneeWalkerRecover 0.10 → 0.14 (0.16 / 0.16 / 0.14 / 0.12 / 0.12); TorsoWalkerStart 0.78 → 0.90,
+  TorsoWalkerRecover 0.62 → 0.70; KneeWalkerWalk and TorsoWalkerWalk stay 1.00. Confirmed on seeds 150–199:
+  0.54 → 0.88, 0.10 → 0.28, 0.70 → 0.86, 0.70 → 0.76 (Walk 1.00); on the report's seeds 0–49: 0.60 → 0.84,
+  0.16 → 0.24, 0.70 → 0.80, 0.62 → 0.78 (Walk 1.00). What is left:
   KneeWalkerStart's falls (seeds 100–199) are slips after the ordinary push-off from 0.22–0.27, the swing leg far
   behind at lift-off and the hip saturated; 26 of KneeWalkerRecover's 43 falls (seeds 100–149) follow a push with
   no full stop before, and 3 a re-step begun in the first control steps after a full stop, while the contacts
