@@ -240,3 +240,35 @@ class KneeReStep:
         if lifting:
             return np.array([-hip, leg_torques[1], leg_torques[2], front_knee, rear_knee, torso][:3 + n])
         return np.array([hip, leg_torques[1], leg_torques[2], rear_knee, front_knee, torso][:3 + n])
+
+
+class KneeKickGuard:
+    """The hip's bound while the swing knee is kicked into flexion right after a foot leaves the ground.
+
+    A foot leaves the ground pitched (at the end of a push-off from a wide stance the rear heel is up 0.38 rad), and
+    the walker's levelling servo (100 rad/s, biped_envs.mujoco.walker) snaps it level within some 30 ms; its
+    reaction on the shank, which the knee gait's swing-leg model (a level foot) does not have, kicks the swing knee
+    into flexion at up to 15 rad/s, and the knee servo then brakes it. Braking the 2 kg foot's rise unloads the
+    stance foot far below what the model predicts (KneeWalkerStart seed 148, half-angle 0.269: 55–60 N of the
+    147 N weight, against the model's 92–120 N, 30–40 ms after lift-off), while the saturated hip's reaction pushes
+    it back by 30–35 N: it slips, or hops off the ground and lands by luck (seed 105, the same stance). While the
+    swing foot is behind the stance foot and its knee flexes faster than ``rate`` (rad/s) the hip torque is held
+    within ``limit`` (N·m), which keeps its reaction (about ``limit`` / leg length) inside the cone of a foot
+    loaded that little.
+
+    Args:
+        limit: the hip torque's bound (N·m) during the kick.
+        rate: the swing knee's flexion rate (rad/s) above which it counts as kicked.
+    """
+
+    def __init__(self, limit: float, rate: float = 3.0) -> None:
+        self.limit = check_range("kick_hip_limit", limit, 0.0, 1e3)
+        self.rate = check_range("kick_rate", rate, 0.0, 1e3)
+
+    def kicked(self, obs: np.ndarray) -> bool:
+        """Single support, the swing foot behind the stance foot, its knee flexing faster than ``rate``."""
+        return (obs[OBS_DOUBLE] < 0.5 and len(obs) > OBS_DSWING_KNEE and obs[OBS_TH_SW] > obs[OBS_TH_ST]
+                and obs[OBS_DSWING_KNEE] > self.rate)
+
+    def hip_torque(self, obs: np.ndarray, hip: float) -> float:
+        return float(np.clip(hip, -self.limit, self.limit)) if self.kicked(obs) else hip

@@ -334,6 +334,21 @@ def test_thesis_vault_gain_is_checked():
         rule_baselines.make("thesis", gym.make("biped_envs/FootedWalkerWalk-v0"), vault_gain=-1.0)
 
 
+def test_thesis_kick_guard_starts_the_knee_walker_where_the_lift_off_slipped():
+    """From rest at half-angle 0.25 the knee walker's rear foot leaves pitched heel-up, the levelling servo kicks
+    the swing knee into flexion and the stance foot unloads: with the hip held within 25 N·m during the kick
+    (``kick_hip_limit``) the walker starts and walks, with the saturated 30 N·m hip it slips at lift-off."""
+    alpha = 0.25
+    env = gym.make("biped_envs/KneeWalkerStart-v0", init_state=np.array([-alpha, alpha, 0.0, 0.0]))
+    assert run_episode(env, rule_baselines.make("thesis", env), seed=0)["is_success"]
+    info = run_episode(env, rule_baselines.make("thesis", env, kick_hip_limit=None), seed=0)
+    assert info["fall_reason"] == "slip" and info["steps_taken"] == 0
+    with pytest.raises(ValueError, match="kick_hip_limit"):
+        rule_baselines.make("thesis", env, kick_hip_limit=-1.0)
+    assert rule_baselines.make("thesis", gym.make("biped_envs/TorsoWalkerStart-v0")).kick_guard is None
+    assert rule_baselines.make("thesis", gym.make("biped_envs/FootedWalkerStart-v0")).kick_guard is None
+
+
 def test_thesis_re_steps_the_knee_walker_out_of_a_narrow_stance():
     """Standing at half-angle 0.20 rule 1's push-off onset would lift the knee walker's front foot and its centre
     of mass is behind the front heel (no weight shift either): the rule steps the front foot out first — the
