@@ -147,6 +147,23 @@ Our extensions, each for a walker the thesis' own model does not cover:
   after lift-off, once the guard has let go, the hip saturated again while its foot is still unloaded).
   Tried and dropped: a swing-knee target of 0.7 / 0.9 rad while the foot is behind (it fixed the 5 lift-off
   slips but made others: 0.82 / 0.80), no stance-ankle push during the kick (0.62: the push is needed).
+- **roll-back with the ankle's work** (``rollback_ankle_work``, knee walker; 0: off): rule 2 decides that the
+  walker rolls back (and sends the swing foot behind) only if its energy plus ``rollback_ankle_work`` times the
+  work the stance ankle can still do before mid-stance — its torque at the foot's ZMP limit (the hip idle) times
+  the stance leg's remaining angle — is short of vaulting the stance foot. Without it the test reads the energy
+  alone, and a slow landing of the knee walker (half-angle 0.24–0.37 at 0.6–0.8 rad/s, after a push or a long
+  step) is judged a roll-back from the first control step after the impact, while the stance leg still turns
+  forward and the vault push is about to put 12 N·m (the ZMP limit, 0.08 m of heel under 147 N) into it over
+  0.2–0.3 rad, 2.5–3.5 J, about the shortfall: the hip holds the swing leg behind, its weight behind the hip keeps
+  the centre of mass back, the stance leg stalls and the walker rolls back onto a swing foot whose knee is still
+  flexed for clearance, which buckles or slips. Of KneeWalkerRecover's 34 falls on seeds 100–149 without it
+  (per-step traces of the rule), 20 end such a roll-back held from the step's heel strike (13 after a push, 6
+  after a plain step, 1 after a restart); with it 26 falls, 5 of them sustained roll-backs. Success
+  (``scripts/sweep_rule.py --envs biped_envs/KneeWalkerRecover-v0 --first-seed 100 --settings
+  "{'rollback_ankle_work': 0}" "{}" ...``): KneeWalkerRecover 0.32 / 0.36 / 0.42 / 0.48 / 0.46 / 0.46 / 0.46 at
+  0 / 0.5 / 0.75 / 1 / 1.25 / 1.5 / 2 on seeds 100–149, 0.30 → 0.38 on 150–199; KneeWalkerStart 0.86 → 0.88,
+  KneeWalkerWalk 1.00 (100–149). Not on the torso walker: TorsoWalkerRecover 0.70 → 0.72 on 100–149 but
+  0.76 → 0.72 on 150–199 (Start 0.90 either way), no gain shown; nor on the footed and analytic walkers.
 """
 
 from __future__ import annotations
@@ -182,7 +199,8 @@ class ThesisPolicy(RulePolicy):
                  heel_strike_rate: float = 0.75, retract: bool = False, soft_impacts: bool | None = None,
                  impact_settle_time: float | None = None, stop_unvaultable: bool | None = None,
                  lift_reserve: float | None = 1.0, start_lean: float = 0.3, vault_gain: float | None = None,
-                 restep: float | None = 0.3, kick_hip_limit: float | None = 25.0) -> None:
+                 restep: float | None = 0.3, kick_hip_limit: float | None = 25.0,
+                 rollback_ankle_work: float | None = None) -> None:
         super().__init__(env)
         self.view = (ModelView(self.params) if self.limbs is None
                      else KneeModelView(self.params, env.unwrapped.walker_params, self.limbs))
@@ -232,6 +250,9 @@ class ThesisPolicy(RulePolicy):
         if vault_gain is None:  # the energy regulation's gain, on soft impacts (module docstring, vault push)
             vault_gain = self.energy_gain if self.soft_impacts else 0.0
         self.vault_gain = check_range("vault_gain", vault_gain, 0.0, 1e4)
+        if rollback_ankle_work is None:  # the knee walker only (module docstring, roll-back with the ankle's work)
+            rollback_ankle_work = 1.0 if self.limbs is not None and not self.view.body.has_torso else 0.0
+        self.rollback_ankle_work = check_range("rollback_ankle_work", rollback_ankle_work, 0.0, 10.0)
         if target_energy is None:
             target_energy = self._energy_of(THESIS_VIRTUAL_SLOPE_STATE)
         self.target_energy = check_range("target_energy", target_energy, 0.0, 1e6)
@@ -245,8 +266,17 @@ class ThesisPolicy(RulePolicy):
     def swing_target(self, obs: np.ndarray) -> float:
         """Rule 2 puts the swing foot where the walker is falling: ahead, unless it cannot vault its stance foot
         any more and rolls back — then behind, so that it lands on both feet and restarts (our extension)."""
-        rolling_back = obs[OBS_TH_ST] < 0.0 and self.view.energy() < self.view.vault_energy()
+        short = self.view.energy() + self.ankle_vault_work(obs) < self.view.vault_energy()
+        rolling_back = obs[OBS_TH_ST] < 0.0 and short
         return self.swing.step_angle if rolling_back else -self.swing.step_angle
+
+    def ankle_vault_work(self, obs: np.ndarray) -> float:
+        """Before mid-stance: ``rollback_ankle_work`` times the work the stance ankle can still do on the way to the
+        vertical, pushing at the foot's ZMP limit (the hip idle) over the stance leg's remaining angle."""
+        if self.rollback_ankle_work == 0.0 or obs[OBS_TH_ST] >= 0.0:
+            return 0.0
+        push = ankle_torque_inside_foot(self.view, 0.0, 1e6, self.zmp_margin)
+        return self.rollback_ankle_work * max(push, 0.0) * -obs[OBS_TH_ST]
 
     def vault_push(self, obs: np.ndarray, wanted: float) -> float:
         """Single support before mid-stance: while the stance leg alone could not vault its foot

@@ -370,3 +370,21 @@ def test_thesis_re_steps_the_knee_walker_out_of_a_narrow_stance():
         rule_baselines.make("thesis", env, restep=-0.1)
     footed = rule_baselines.make("thesis", gym.make("biped_envs/FootedWalkerStart-v0"))
     assert footed.restep is None and footed.memory_size == 3
+
+
+def test_thesis_knee_walker_counts_the_ankle_work_before_rolling_back():
+    """A slow landing of the knee walker (half-angle 0.30 at 0.74 rad/s, as after a push): its energy is short of
+    vaulting the stance foot, but the stance ankle can push the rest of the way inside the foot's ZMP limits.
+    Counting that work (``rollback_ankle_work``) the hip swings the leg forward and the walker walks on; without it
+    (``rollback_ankle_work=0``) the rule holds the swing leg behind to land rolling back, the stance leg stalls
+    before the vertical and the walker falls (a slip)."""
+    env = gym.make("biped_envs/KneeWalkerWalk-v0", init_state=np.array([-0.30, 0.30, 0.74, 0.70]),
+                   max_episode_steps=400)
+    info = run_episode(env, rule_baselines.make("thesis", env), seed=0)
+    assert info["fall_reason"] == "" and info["steps_taken"] >= 4
+    info = run_episode(env, rule_baselines.make("thesis", env, rollback_ankle_work=0.0), seed=0)
+    assert info["fall_reason"] == "slip"
+    with pytest.raises(ValueError, match="rollback_ankle_work"):
+        rule_baselines.make("thesis", env, rollback_ankle_work=-1.0)
+    for env_id in ("biped_envs/FootedWalkerWalk-v0", "biped_envs/TorsoWalkerWalk-v0"):
+        assert rule_baselines.make("thesis", gym.make(env_id)).rollback_ankle_work == 0.0
