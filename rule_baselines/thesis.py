@@ -165,13 +165,13 @@ Our extensions, each for a walker the thesis' own model does not cover:
   and 0.88 either way, KneeWalkerWalk 1.00 on both; on the report's seeds 0–49, checked once at the end,
   Recover 0.34 → 0.44, Start 0.84 → 0.86, Walk 1.00. Not on the torso walker: TorsoWalkerRecover 0.70 → 0.72 on
   100–149 but 0.76 → 0.72 on 150–199 (0.68 / 0.74 at 0.5 / 1.5 on 100–149, 0.74 at 1.5 on 150–199; Start 0.90
-  either way), no gain shown; nor on the footed and analytic walkers (FootedWalkerRecover 0.90 on 100–149). What is left (26 falls on 100–149): 12 after a backward push, 6 after a forward one, 7 restarts after
+  either way), no gain shown; nor on the footed and analytic walkers (FootedWalkerRecover 0.90 on 100–149).
+  What is left (26 falls on 100–149): 13 after a backward push, 6 after a forward one, 7 restarts after
   a full stop (2 of them re-steps). 7 are slips at a short landing (half-angle about 0.22 at 0.5–0.75 rad/s,
   6 after a backward push); in seed 107 the new stance leg turns slower than ``heel_strike_rate``, the trailing
   heel is up, and rule 1 pushes off with the trailing ankle (−22 N·m) on the moving walker, sliding that foot.
-  Tried and dropped:
-  reading both feet down and moving (forward) within the 40 ms after the legs swapped as a heel strike in
-  progress (0.48 → 0.44 on 100–149: 2 such seeds saved, 5 others lost).
+  Tried and dropped: reading both feet down and moving (forward) within the 40 ms after the legs swapped as a
+  heel strike in progress (0.48 → 0.44 on 100–149: 2 such seeds saved, 5 others lost).
 """
 
 from __future__ import annotations
