@@ -122,10 +122,10 @@ Our extensions, each for a walker the thesis' own model does not cover:
   0.12 / 0.12), re-stepping from every stance narrower than 0.255 (0.78; with the foot coming down over 0.16 or
   0.25 rad rather than 0.08: 0.82 / 0.84; the 0.16 rad descent alone: 0.86), no hip torque until the front foot is
   off the ground (Start / Recover 0.86 / 0.18 on seeds 100–149 but 0.86 / 0.20 on 150–199, TorsoWalkerStart 0.84).
-- **kick guard** (``kick_hip_limit``, N·m, knee walker; None: off): while the swing foot is behind the stance foot
-  and the swing knee flexes faster than 3 rad/s, the hip torque is held within ``kick_hip_limit`` (25 N·m)
-  (rule_baselines.knee_thesis.KneeKickGuard). At the end of a push-off from a stance of 0.22–0.31 the rear heel is
-  up 0.38–0.40 rad; once the foot is off the ground the walker's levelling servo snaps it level in some 30 ms,
+- **kick guard** (``kick_hip_limit``, N·m; by default 25 on the knee walker only, 1e3: no bound): while the swing
+  foot is behind the stance foot and the swing knee flexes faster than 3 rad/s, the hip torque is held within
+  ``kick_hip_limit`` (rule_baselines.knee_thesis.KneeKickGuard). At the end of a push-off from a stance of
+  0.22–0.31 the rear heel is up 0.38–0.40 rad; once the foot is off the ground the walker's levelling servo snaps it level in some 30 ms,
   and its reaction on the shank, which the knee gait's level-foot swing-leg model does not have, kicks the knee to
   15 rad/s, which the knee servo then brakes; meanwhile the front contact, which took the whole weight at once,
   rebounds. 30–40 ms after lift-off the stance foot carries 55–60 N of the 147 N weight (the knee model: 92–120 N)
@@ -136,7 +136,7 @@ Our extensions, each for a walker the thesis' own model does not cover:
   had already fallen back (seed 135); on 150–199, of 6 falls, 2 are lift-off slips and 4 follow the contacts'
   settling in the first 30–80 ms (the front foot bounces, the rear leg is labelled stance for a step), which the
   guard does not touch. Success (``scripts/sweep_rule.py --envs biped_envs/KneeWalkerStart-v0 ... --first-seed
-  100 --settings "{}" "{'kick_hip_limit': None}"``): KneeWalkerStart 0.86 → 0.94 on seeds 100–149 (0.86 / 0.94 /
+  100 --settings "{}" "{'kick_hip_limit': 1e3}"``): KneeWalkerStart 0.86 → 0.94 on seeds 100–149 (0.86 / 0.94 /
   0.96 at 15 / 20 / 25 N·m with the bound applied after the stance ankle's, 0.90 / 0.86 with a knee-rate gate of
   1.5 / 5 rad/s at 20 N·m), 0.88 either way on 150–199 (two lift-off slips fixed, two others at 0.28 and 0.31
   made), on the report's seeds 0–49, checked once at the end, 0.84 → 0.88; KneeWalkerRecover 0.40 either way,
@@ -207,7 +207,7 @@ class ThesisPolicy(RulePolicy):
                  heel_strike_rate: float = 0.75, retract: bool = False, soft_impacts: bool | None = None,
                  impact_settle_time: float | None = None, stop_unvaultable: bool | None = None,
                  lift_reserve: float | None = 1.0, start_lean: float = 0.3, vault_gain: float | None = None,
-                 restep: float | None = 0.3, kick_hip_limit: float | None = 25.0,
+                 restep: float | None = 0.3, kick_hip_limit: float | None = None,
                  rollback_ankle_work: float | None = None) -> None:
         super().__init__(env)
         self.view = (ModelView(self.params) if self.limbs is None
@@ -243,11 +243,13 @@ class ThesisPolicy(RulePolicy):
                                      friction_margin)
             self.memory_size = 4
         # The knee walker bounds the hip while the swing knee is kicked into flexion after a foot leaves
-        # (KneeKickGuard); not the torso walker, which it did not help (module docstring, kick guard).
+        # (KneeKickGuard); by default not the torso walker, which it did not help (module docstring, kick guard).
+        if kick_hip_limit is None:
+            kick_hip_limit = 25.0 if self.limbs is not None and not self.view.body.has_torso else None
         self.kick_guard = None
         if kick_hip_limit is not None:
             kick_guard = KneeKickGuard(kick_hip_limit)
-            if self.limbs is not None and not self.view.body.has_torso:
+            if self.limbs is not None:  # straight legs have no knee to kick
                 self.kick_guard = kick_guard
         self.start_lean = check_range("start_lean", start_lean, 0.0, 0.8)
         self.energy_gain = check_range("energy_gain", energy_gain, 0.0, 1e4)

@@ -341,7 +341,8 @@ def test_thesis_kick_guard_starts_the_knee_walker_where_the_lift_off_slipped():
     alpha = 0.25
     env = gym.make("biped_envs/KneeWalkerStart-v0", init_state=np.array([-alpha, alpha, 0.0, 0.0]))
     assert run_episode(env, rule_baselines.make("thesis", env), seed=0)["is_success"]
-    info = run_episode(env, rule_baselines.make("thesis", env, kick_hip_limit=None), seed=0)
+    unbounded = rule_baselines.make("thesis", env, kick_hip_limit=1e3)  # beyond any hip torque: no bound
+    info = run_episode(env, unbounded, seed=0)
     assert info["fall_reason"] == "slip" and info["steps_taken"] == 0
     with pytest.raises(ValueError, match="kick_hip_limit"):
         rule_baselines.make("thesis", env, kick_hip_limit=-1.0)
