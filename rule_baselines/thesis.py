@@ -125,8 +125,8 @@ Our extensions, each for a walker the thesis' own model does not cover:
 - **kick guard** (``kick_hip_limit``, N·m; by default 25 on the knee walker only, 1e3: no bound): while the swing
   foot is behind the stance foot and the swing knee flexes faster than 3 rad/s, the hip torque is held within
   ``kick_hip_limit`` (rule_baselines.knee_thesis.KneeKickGuard). At the end of a push-off from a stance of
-  0.22–0.31 the rear heel is up 0.38–0.40 rad; once the foot is off the ground the walker's levelling servo snaps it level in some 30 ms,
-  and its reaction on the shank, which the knee gait's level-foot swing-leg model does not have, kicks the knee to
+  0.22–0.31 the rear heel is up 0.38–0.40 rad; once the foot is off the ground the walker's levelling servo
+  snaps it level in some 30 ms, and its reaction on the shank, which the knee gait's level-foot swing-leg model does not have, kicks the knee to
   15 rad/s, which the knee servo then brakes; meanwhile the front contact, which took the whole weight at once,
   rebounds. 30–40 ms after lift-off the stance foot carries 55–60 N of the 147 N weight (the knee model: 92–120 N)
   while the saturated hip's reaction and the stance ankle's push load it with 34–48 N: it slips, or hops off the
