@@ -122,30 +122,29 @@ Our extensions, each for a walker the thesis' own model does not cover:
   0.12 / 0.12), re-stepping from every stance narrower than 0.255 (0.78; with the foot coming down over 0.16 or
   0.25 rad rather than 0.08: 0.82 / 0.84; the 0.16 rad descent alone: 0.86), no hip torque until the front foot is
   off the ground (Start / Recover 0.86 / 0.18 on seeds 100–149 but 0.86 / 0.20 on 150–199, TorsoWalkerStart 0.84).
-- **kick guard** (``kick_hip_limit``, N·m; by default 25 on the knee walker only, 1e3: no bound): while the swing
-  foot is behind the stance foot and the swing knee flexes faster than 3 rad/s, the hip torque is held within
-  ``kick_hip_limit`` (rule_baselines.knee_thesis.KneeKickGuard). At the end of a push-off from a stance of
-  0.22–0.31 the rear heel is up 0.38–0.40 rad; once the foot is off the ground the walker's levelling servo
-  snaps it level in some 30 ms, and its reaction on the shank, which the knee gait's level-foot swing-leg model does not have, kicks the knee to
+- **kick guard** (``kick_hip_limit``, N·m; by default 25 on the knee walker only, 1e3: no bound): while the swing foot
+  is behind the stance foot and the swing knee flexes faster than 3 rad/s, the hip torque is held within
+  ``kick_hip_limit`` (rule_baselines.knee_thesis.KneeKickGuard). At the end of a push-off from a stance of 0.22–0.31 the
+  rear heel is up 0.38–0.40 rad; once the foot is off the ground the walker's levelling servo snaps it level in some 30
+  ms, and its reaction on the shank, which the knee gait's level-foot swing-leg model does not have, kicks the knee to
   15 rad/s, which the knee servo then brakes; meanwhile the front contact, which took the whole weight at once,
-  rebounds. 30–40 ms after lift-off the stance foot carries 55–60 N of the 147 N weight (the knee model: 92–120 N)
-  while the saturated hip's reaction and the stance ankle's push load it with 34–48 N: it slips, or hops off the
-  ground and lands by luck (KneeWalkerStart seeds 148 and 105, the same stance 0.269, per-step traces of the
-  contact forces). Of the 7 falls of KneeWalkerStart on seeds 100–149, 6 are such lift-off slips (5 after the
-  ordinary push-off from 0.256–0.273, 1 after a re-step's push-off, seed 103), 1 a re-step begun after the walker
-  had already fallen back (seed 135); on 150–199, of 6 falls, 2 are lift-off slips and 4 follow the contacts'
-  settling in the first 30–80 ms (the front foot bounces, the rear leg is labelled stance for a step), which the
-  guard does not touch. Success (``scripts/sweep_rule.py --envs biped_envs/KneeWalkerStart-v0 ... --first-seed
-  100 --settings "{}" "{'kick_hip_limit': 1e3}"``): KneeWalkerStart 0.86 → 0.94 on seeds 100–149 (0.86 / 0.94 /
-  0.96 at 15 / 20 / 25 N·m with the bound applied after the stance ankle's, 0.90 / 0.86 with a knee-rate gate of
-  1.5 / 5 rad/s at 20 N·m), 0.88 either way on 150–199 (two lift-off slips fixed, two others at 0.28 and 0.31
-  made), on the report's seeds 0–49, checked once at the end, 0.84 → 0.88; KneeWalkerRecover 0.40 either way,
-  0.30 → 0.40, 0.34 → 0.46; KneeWalkerWalk 1.00. From rest at each half-angle 0.10–0.32 (seed 0, the report's
-  restart table) it starts from 22 of 23 stances, against 19 (0.16, 0.24, 0.25 fixed; 0.10 still slips). Not on
-  the torso walker: TorsoWalkerStart 0.74 either way on seeds 100–149, 0.86 → 0.88 on 150–199, TorsoWalkerRecover
-  0.60 → 0.60 (100–149), but its restart table 21 → 19 of 23 (0.12 fixed; 0.18, 0.28, 0.29 slip 7 control steps
-  after lift-off, once the guard has let go, the hip saturated again while its foot is still unloaded).
-  Tried and dropped: a swing-knee target of 0.7 / 0.9 rad while the foot is behind (it fixed the 5 lift-off
+  rebounds. 30–40 ms after lift-off the stance foot carries 55–60 N of the 147 N weight (the knee model: 92–120 N) while
+  the saturated hip's reaction and the stance ankle's push load it with 34–48 N: it slips, or hops off the ground and
+  lands by luck (KneeWalkerStart seeds 148 and 105, the same stance 0.269, per-step traces of the contact forces). Of
+  the 7 falls of KneeWalkerStart on seeds 100–149, 6 are such lift-off slips (5 after the ordinary push-off from
+  0.256–0.273, 1 after a re-step's push-off, seed 103), 1 a re-step begun after the walker had already fallen back (seed
+  135); on 150–199, of 6 falls, 2 are lift-off slips and 4 follow the contacts' settling in the first 30–80 ms (the
+  front foot bounces, the rear leg is labelled stance for a step), which the guard does not touch. Success
+  (``scripts/sweep_rule.py --envs biped_envs/KneeWalkerStart-v0 ... --first-seed 100 --settings "{}" "{'kick_hip_limit':
+  1e3}"``): KneeWalkerStart 0.86 → 0.94 on seeds 100–149 (0.86 / 0.94 / 0.96 at 15 / 20 / 25 N·m with the bound applied
+  after the stance ankle's, 0.90 / 0.86 with a knee-rate gate of 1.5 / 5 rad/s at 20 N·m), 0.88 either way on 150–199
+  (two lift-off slips fixed, two others at 0.28 and 0.31 made), on the report's seeds 0–49, checked once at the end,
+  0.84 → 0.88; KneeWalkerRecover 0.40 either way, 0.30 → 0.40, 0.34 → 0.46; KneeWalkerWalk 1.00. From rest at each
+  half-angle 0.10–0.32 (seed 0, the report's restart table) it starts from 22 of 23 stances, against 19 (0.16, 0.24,
+  0.25 fixed; 0.10 still slips). Not on the torso walker: TorsoWalkerStart 0.74 either way on seeds 100–149, 0.86 → 0.88
+  on 150–199, TorsoWalkerRecover 0.60 → 0.60 (100–149), but its restart table 21 → 19 of 23 (0.12 fixed; 0.18, 0.28,
+  0.29 slip 7 control steps after lift-off, once the guard has let go, the hip saturated again while its foot is still
+  unloaded). Tried and dropped: a swing-knee target of 0.7 / 0.9 rad while the foot is behind (it fixed the 5 lift-off
   slips but made others: 0.82 / 0.80), no stance-ankle push during the kick (0.62: the push is needed).
 - **roll-back with the ankle's work** (``rollback_ankle_work``, knee walker; 0: off): rule 2 decides that the
   walker rolls back (and sends the swing foot behind) only if its energy plus ``rollback_ankle_work`` times the
