@@ -17,7 +17,8 @@ Phases, read from the observation alone:
 The energy target defaults to the post-impact energy of the 4° virtual-slope gait of ch. 4.2.1, a gait the walker
 is known to sustain. Torques change only through the state, so they stay continuous within each phase (guideline 6).
 
-Our extensions, each for a walker the thesis' own model does not cover:
+Our extensions, each for a walker the thesis' own model does not cover (each entry's numbers were measured against
+the rule as it stood when the entry was added; docs/rules_report.md has the rule with all of them):
 - **vault guard**: before mid-stance the stance ankle does not brake while the stance leg alone could not vault
   its foot (``vault_reserve``): right after a step the energy surplus sits in the swing leg the hip has just
   accelerated, and braking the stance leg for it stalls the walker before the vertical. With a 0.20 m toe (the
