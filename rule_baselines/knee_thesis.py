@@ -10,13 +10,16 @@ from __future__ import annotations
 import numpy as np
 
 from biped_envs.models.params import check_range
+from rule_baselines.base import OBS_BETA, OBS_DBETA, OBS_HEEL_RAISED
 from rule_baselines.knee_model import KneeSingleSupport
 from rule_baselines.limbs import (
     OBS_DOUBLE,
+    OBS_DSTANCE_KNEE,
     OBS_DSWING_KNEE,
     OBS_DTH_ST,
     OBS_DTH_SW,
     OBS_DTORSO,
+    OBS_STANCE_KNEE,
     OBS_SWING_KNEE,
     OBS_TH_ST,
     OBS_TH_SW,
@@ -124,9 +127,10 @@ def mirrored(obs: np.ndarray) -> np.ndarray:
     report once the front foot has left the ground."""
     out = np.array(obs, dtype=np.float64)
     out[[OBS_TH_ST, OBS_TH_SW, OBS_DTH_ST, OBS_DTH_SW]] = obs[[OBS_TH_SW, OBS_TH_ST, OBS_DTH_SW, OBS_DTH_ST]]
-    out[4:8] = 0.0  # no rear-foot pitch, single support, no raised heel
+    out[[OBS_BETA, OBS_DBETA, OBS_DOUBLE, OBS_HEEL_RAISED]] = 0.0  # no rear-foot pitch, single support, no raised heel
     if len(obs) > OBS_SWING_KNEE:
-        out[[8, 9, 10, 11]] = obs[[9, 8, 11, 10]]
+        knees = [OBS_STANCE_KNEE, OBS_SWING_KNEE, OBS_DSTANCE_KNEE, OBS_DSWING_KNEE]
+        out[knees] = obs[[OBS_SWING_KNEE, OBS_STANCE_KNEE, OBS_DSWING_KNEE, OBS_DSTANCE_KNEE]]
     return out
 
 
@@ -236,7 +240,7 @@ class KneeReStep:
         hip = -leg_torques[0] if lifting else leg_torques[0]
         hip, front_knee = self.limbs.swing_torques(single, hip, self.knee_target(single))
         torso = self.limbs.torso_torque(single) if n > 2 else 0.0
-        rear_knee = -self.limbs.knee_hold + min(0.0, -hip - torso)
+        rear_knee = self.limbs.stance_knee_torque(hip, torso)
         if lifting:
             return np.array([-hip, leg_torques[1], leg_torques[2], front_knee, rear_knee, torso][:3 + n])
         return np.array([hip, leg_torques[1], leg_torques[2], rear_knee, front_knee, torso][:3 + n])

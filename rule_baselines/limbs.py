@@ -182,10 +182,13 @@ class KneeGait:
         else:
             hip, swing = self.swing_torques(obs, hip)
         torso = self.torso_torque(obs, torso_lean) if n > 2 else 0.0
-        # The stance thigh carries the reactions of the hip (−hip) and of the torso (−torso): the flexing part of
-        # them is held by the knee motor, the extending part by the stop.
-        stance = -self.knee_hold + min(0.0, -hip - torso)
+        stance = self.stance_knee_torque(hip, torso)
         return np.array([hip, leg_torques[1], leg_torques[2], stance, swing, torso][:N_LEG_TORQUES + n])
+
+    def stance_knee_torque(self, hip: float, torso: float) -> float:
+        """The stance knee locked straight: the stance thigh carries the reactions of the hip (−hip) and of the
+        torso (−torso); the flexing part of them is held by the knee motor, the extending part by the stop."""
+        return -self.knee_hold + min(0.0, -hip - torso)
 
     def torso_torque(self, obs: np.ndarray, lean: float = 0.0) -> float:
         """PD of the torso towards the pitch ``lean``; towards a lean its error is capped at ``lean_step``."""

@@ -233,6 +233,9 @@ class ThesisPolicy(RulePolicy):
         self.settle_steps = int(round(settle / env.unwrapped.dt))
         # Only a rule that settles needs to remember the last heel strike.
         self.memory_size = 3 if self.settle_steps else 0
+        # Two extensions are on by default only for the knee walker (no torso): on the torso walker they showed no
+        # gain (module docstring, kick guard and roll-back with the ankle's work).
+        knee_walker = self.limbs is not None and not self.view.body.has_torso
         # Knee walkers in a stance too narrow for rule 1 step the front foot out first (KneeReStep); the stage of
         # that manoeuvre joins the memory.
         self.restep = None
@@ -243,9 +246,9 @@ class ThesisPolicy(RulePolicy):
                                      friction_margin)
             self.memory_size = 4
         # The knee walker bounds the hip while the swing knee is kicked into flexion after a foot leaves
-        # (KneeKickGuard); by default not the torso walker, which it did not help (module docstring, kick guard).
+        # (KneeKickGuard).
         if kick_hip_limit is None:
-            kick_hip_limit = 25.0 if self.limbs is not None and not self.view.body.has_torso else None
+            kick_hip_limit = 25.0 if knee_walker else None
         self.kick_guard = None
         if kick_hip_limit is not None:
             kick_guard = KneeKickGuard(kick_hip_limit)
@@ -261,7 +264,7 @@ class ThesisPolicy(RulePolicy):
             vault_gain = self.energy_gain if self.soft_impacts else 0.0
         self.vault_gain = check_range("vault_gain", vault_gain, 0.0, 1e4)
         if rollback_ankle_work is None:  # the knee walker only (module docstring, roll-back with the ankle's work)
-            rollback_ankle_work = 1.0 if self.limbs is not None and not self.view.body.has_torso else 0.0
+            rollback_ankle_work = 1.0 if knee_walker else 0.0
         self.rollback_ankle_work = check_range("rollback_ankle_work", rollback_ankle_work, 0.0, 10.0)
         if target_energy is None:
             target_energy = self._energy_of(THESIS_VIRTUAL_SLOPE_STATE)
@@ -304,9 +307,13 @@ class ThesisPolicy(RulePolicy):
         A landing after which the stance leg cannot vault its foot is a stop, not a step."""
         if self.stop_unvaultable and self.view.stance_vault_margin() < 0.0:
             return False
-        if phase == REST and abs(obs[OBS_DTH_ST]) + abs(obs[OBS_DTH_SW]) > self.rest_rate:
+        if phase == REST and self.legs_moving(obs):
             return True
         return obs[OBS_DTH_ST] > self.heel_strike_rate
+
+    def legs_moving(self, obs: np.ndarray) -> bool:
+        """The legs turn faster than ``rest_rate`` (rad/s, the two rates' magnitudes summed)."""
+        return abs(obs[OBS_DTH_ST]) + abs(obs[OBS_DTH_SW]) > self.rest_rate
 
     def swing_hip_torque(self, obs: np.ndarray) -> float:
         return self.swing.torque(obs, self.swing_target(obs))
@@ -350,7 +357,7 @@ class ThesisPolicy(RulePolicy):
     def wants_restep(self, obs: np.ndarray) -> bool:
         """Standing at rest (flat feet, legs still) where rule 1's onset would lift the front foot."""
         phase = self.view.load(obs)
-        if phase != REST or abs(obs[OBS_DTH_ST]) + abs(obs[OBS_DTH_SW]) > self.rest_rate:
+        if phase != REST or self.legs_moving(obs):
             return False
         return self.push.lifts_front_foot()
 
