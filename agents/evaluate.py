@@ -18,6 +18,8 @@ import argparse
 import csv
 import json
 import math
+import shutil
+import sys
 import time
 import warnings
 from pathlib import Path
@@ -25,8 +27,10 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
+import rule_baselines
 from agents import plots
-from agents.policies import PolicySpec, parse_policy
+from agents.policies import PolicySpec, model_and_run, parse_policy
+from agents.runfolder import check_env_id
 from biped_envs.evaluation import EpisodeRecord, format_falls, run_episode, run_episodes, summarise
 
 BOOTSTRAP_REPS = 2000
@@ -73,7 +77,7 @@ def success_statistics(spec: PolicySpec, per_run: list[list[EpisodeRecord]]) -> 
 
 def learning_curve(run: Path) -> dict | None:
     """EvalCallback's success rate against timesteps and training wall time, if the run logged them."""
-    path = run / "eval" / "evaluations.npz" if run.is_dir() else run.parent / "eval" / "evaluations.npz"
+    path = model_and_run(run)[1] / "eval" / "evaluations.npz"
     if not path.exists():
         return None
     data = np.load(path)
@@ -124,15 +128,72 @@ def _safe(label: str) -> str:
     return "".join(c if c.isalnum() or c in "-_." else "_" for c in label)[:80]
 
 
+def _count(name: str, value, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return value
+
+
+def _make_env(env_id: str, kwargs: dict, what: str) -> gym.Env:
+    try:
+        return gym.make(env_id, **kwargs)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{what}: {error}") from None
+
+
+def check_arguments(env_id: str, policies: list[str], episodes: int, env_kwargs, push_forces, push_episodes: int,
+                    first_seed: int, transfer: bool) -> list[PolicySpec]:
+    """Every argument of ``evaluate``, before any work: the env and its kwargs build, every push force is a
+    finite magnitude the env takes, every policy loads and was trained for this env (or ``transfer``, with spaces
+    that fit). Returns the policies, loaded."""
+    check_env_id(env_id)
+    _count("episodes", episodes, 1)
+    _count("push_episodes", push_episodes, 1)
+    _count("first_seed", first_seed, 0)
+    if not isinstance(env_kwargs, dict):
+        raise ValueError(f"env_kwargs must be a JSON object of env kwargs, got {json.dumps(env_kwargs)}")
+    env = _make_env(env_id, env_kwargs, "env_kwargs")
+    for force in push_forces or ():
+        if isinstance(force, bool) or not isinstance(force, (int, float)) or not math.isfinite(force) or force < 0:
+            raise ValueError(f"push forces must be finite magnitudes >= 0 (N), got {force!r}")
+        _make_env(env_id, {**env_kwargs, "push_force_range": (float(force), float(force))}, "push forces").close()
+    specs = [parse_policy(p) for p in policies]
+    if not specs:
+        raise ValueError("policies: name at least one (rule:<name> or ppo:<path>)")
+    for spec in specs:
+        if spec.kind == "rule":
+            rule_baselines.make(spec.target, env)
+        for policy in spec.load():
+            policy.check_env(env_id, env, transfer)
+    env.close()
+    return specs
+
+
 def evaluate(env_id: str, policies: list[str], episodes: int = 50, out: Path | str = "runs/eval",
              env_kwargs: dict | None = None, push_forces=None, push_episodes: int = 10, video: bool = True,
-             first_seed: int = 10_000) -> Path:
-    """Evaluate every policy on ``env_id`` over seeds ``first_seed …``; write the outputs to ``out``."""
+             first_seed: int = 10_000, transfer: bool = False) -> Path:
+    """Evaluate every policy on ``env_id`` over seeds ``first_seed …``; write the outputs to ``out`` (default
+    ``runs/eval`` under the current directory). Every argument is checked first (``check_arguments``; a
+    ValueError names the bad one); a PPO policy trained on another env needs ``transfer``. A failed evaluation
+    leaves no ``out`` folder it created."""
     started = time.time()
+    env_kwargs = {} if env_kwargs is None else env_kwargs
+    specs = check_arguments(env_id, policies, episodes, env_kwargs, push_forces, push_episodes, first_seed, transfer)
     out = Path(out)
+    created = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
-    env_kwargs = dict(env_kwargs or {})
-    specs = [parse_policy(p) for p in policies]
+    try:
+        _evaluate(specs, env_id, episodes, out, dict(env_kwargs), push_forces, push_episodes, video, first_seed,
+                  started)
+    except BaseException:
+        if created:
+            shutil.rmtree(out, ignore_errors=True)
+        raise
+    return out
+
+
+def _evaluate(specs: list[PolicySpec], env_id: str, episodes: int, out: Path, env_kwargs: dict, push_forces,
+              push_episodes: int, video: bool, first_seed: int, started: float) -> None:
     seeds = range(first_seed, first_seed + episodes)
     summary_rows, episode_rows, traces, curves = [], [], {}, {}
     for spec in specs:
@@ -174,7 +235,6 @@ def evaluate(env_id: str, policies: list[str], episodes: int = 50, out: Path | s
         _write_csv(out / "time_to_rule_success.csv", reach_rows)
     write_markdown(out / "report.md", env_id, env_kwargs, episodes, first_seed, summary_rows, reach_rows,
                    push_rows, videos, time.time() - started)
-    return out
 
 
 def _write_csv(path: Path, rows: list[dict]) -> None:
@@ -231,22 +291,36 @@ def write_markdown(path: Path, env_id, env_kwargs, episodes, first_seed, summary
     path.write_text("\n".join(lines) + "\n")
 
 
+def _json_object(text: str) -> dict:
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as error:
+        raise argparse.ArgumentTypeError(f"not JSON ({error.msg} at character {error.pos})") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"must be a JSON object of env kwargs, got {text}")
+    return value
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--env", required=True)
     parser.add_argument("--policies", nargs="+", required=True, help="rule:<name> or ppo:<run or zip>[,...]")
     parser.add_argument("--episodes", type=int, default=50)
-    parser.add_argument("--out", type=Path, default=Path("runs/eval"))
-    parser.add_argument("--env-kwargs", type=json.loads, default={}, help="JSON dict of env kwargs")
+    parser.add_argument("--out", type=Path, default=Path("runs/eval"), help="output folder (default: runs/eval)")
+    parser.add_argument("--env-kwargs", type=_json_object, default={}, help="JSON object of env kwargs")
     parser.add_argument("--push-forces", type=float, nargs="*", default=None,
                         help="push magnitudes (N) for the success-vs-push curve (Recover tasks)")
     parser.add_argument("--push-episodes", type=int, default=10)
     parser.add_argument("--no-video", action="store_true")
+    parser.add_argument("--transfer", action="store_true",
+                        help="evaluate PPO policies on an env other than the one they were trained on")
     args = parser.parse_args(argv)
-    if args.episodes < 1:
-        parser.error("--episodes must be >= 1")
-    out = evaluate(args.env, args.policies, args.episodes, args.out, args.env_kwargs, args.push_forces,
-                   args.push_episodes, not args.no_video)
+    try:
+        out = evaluate(args.env, args.policies, args.episodes, args.out, args.env_kwargs, args.push_forces,
+                       args.push_episodes, not args.no_video, transfer=args.transfer)
+    except ValueError as error:
+        print(f"error: {error}", file=sys.stderr)
+        raise SystemExit(2) from None
     print(f"wrote {out / 'report.md'}")
 
 

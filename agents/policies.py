@@ -1,45 +1,69 @@
-"""Policies named on the command line: ``rule:<name>`` (rule_baselines) or ``ppo:<run folder or model zip>``."""
+"""Policies named on the command line: ``rule:<name>`` (rule_baselines) or ``ppo:<run folder or model zip>``.
+
+A PPO policy is loaded as ``agents.runfolder`` says: the model rebuilt from the run's validated ``config.yml``,
+only its weights read from the zip, its VecNormalize statistics from plain arrays; nothing in the folder runs.
+"""
 
 from __future__ import annotations
 
+import glob
 import os
-import pickle
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
-from stable_baselines3 import PPO
-from stable_baselines3.common.vec_env import VecNormalize
+from stable_baselines3.common.vec_env import DummyVecEnv
 
 import rule_baselines
+from agents import runfolder
+from agents.runfolder import RunFolderError
 
 
 class PPOPolicy:
-    """A saved SB3 model with the VecNormalize statistics it was trained with, behind SB3's ``predict`` on raw
-    observations (the statistics are applied here, frozen, as VecNormalize(training=False) would)."""
+    """A saved model with the VecNormalize statistics it was trained with, behind SB3's ``predict`` on raw
+    observations (the statistics are applied here, frozen, as VecNormalize(training=False) would).
 
-    def __init__(self, model_path: Path, stats_path: Path | None) -> None:
-        self.model = PPO.load(model_path, device="cpu")
-        self.obs_rms = None
-        if stats_path is not None and stats_path.exists():
-            stats = _load_stats(stats_path)
-            self.obs_rms, self.clip_obs, self.epsilon = stats.obs_rms, stats.clip_obs, stats.epsilon
+    :param model_path: the weights (``model.zip``, ``best_model.zip`` or ``checkpoints/step_N.zip``).
+    :param run: the run folder whose ``config.yml`` describes the model.
+    """
+
+    def __init__(self, model_path: Path, run: Path) -> None:
+        self.config = runfolder.read_config(run)
+        self.env_id = self.config["env_id"]
+        env = gym.make(self.env_id, **self.config["env_kwargs"])
+        self.model = runfolder.make_model(self.config, DummyVecEnv([lambda: env]), seeded=False)
+        self.model.get_env().close()
+        weights = runfolder.read_weights(model_path)
+        runfolder.load_weights(self.model, weights, model_path, with_optimizer=False)
+        self.stats = None
+        if self.config["hyperparams"].get("normalize"):
+            stats_path = runfolder.stats_path_for(model_path)
+            self.stats = runfolder.read_stats(stats_path, self.model.observation_space.shape)
+            if self.stats["timesteps"] != weights.num_timesteps:
+                raise RunFolderError(f"{stats_path} (step {self.stats['timesteps']}) does not belong to {model_path} "
+                                     f"(step {weights.num_timesteps})")
+
+    def check_env(self, env_id: str, env: gym.Env, transfer: bool) -> None:
+        """Refuse an env other than the one trained on, unless ``transfer`` (and then its spaces must fit)."""
+        if env_id != self.env_id and not transfer:
+            raise RunFolderError(f"the policy was trained on {self.env_id}, not {env_id}: pass --transfer to "
+                                 "evaluate it there anyway")
+        for name, ours, theirs in (("observation", self.model.observation_space, env.observation_space),
+                                   ("action", self.model.action_space, env.action_space)):
+            if ours.shape != theirs.shape:
+                raise RunFolderError(f"the policy trained on {self.env_id} has {name}s of shape {ours.shape}; "
+                                     f"{env_id} has {theirs.shape}")
 
     def normalise(self, obs: np.ndarray) -> np.ndarray:
-        if self.obs_rms is None:
+        if self.stats is None or not self.stats["norm_obs"]:
             return obs
-        return np.clip((obs - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon), -self.clip_obs,
-                       self.clip_obs)
+        scaled = (obs - self.stats["obs_mean"]) / np.sqrt(self.stats["obs_var"] + self.stats["epsilon"])
+        return np.clip(scaled, -self.stats["clip_obs"], self.stats["clip_obs"])
 
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
         obs = self.normalise(np.asarray(observation, dtype=np.float64))
         return self.model.predict(obs.astype(np.float32), state, episode_start, deterministic)
-
-
-def _load_stats(path: Path) -> VecNormalize:
-    """VecNormalize statistics without an env (VecNormalize.load insists on one; the pickle does not)."""
-    with open(path, "rb") as handle:
-        return pickle.load(handle)
 
 
 @dataclass
@@ -50,37 +74,44 @@ class PolicySpec:
     kind: str  # "rule" or "ppo"
     target: str  # rule name, or the run folders / zips
     runs: list[Path]
+    loaded: dict[Path, PPOPolicy] = field(default_factory=dict, repr=False)
+
+    def load(self) -> list[PPOPolicy]:
+        """Load every run now (they are kept for ``build``)."""
+        for run in self.runs:
+            if run not in self.loaded:
+                self.loaded[run] = load_ppo(run)
+        return [self.loaded[run] for run in self.runs]
 
     def build(self, env, run: Path | None = None):
         if self.kind == "rule":
             return rule_baselines.make(self.target, env)
-        return load_ppo(run if run is not None else self.runs[0])
+        run = run if run is not None else self.runs[0]
+        if run not in self.loaded:
+            self.loaded[run] = load_ppo(run)
+        return self.loaded[run]
 
 
-def model_and_stats(path: Path) -> tuple[Path, Path | None]:
-    """A run folder gives its final ``model.zip`` and ``vecnormalize.pkl``; a zip gives itself and the statistics
-    beside it (``<stem>_vecnormalize.pkl``, or ``vecnormalize.pkl`` for ``model.zip``, ``best_vecnormalize.pkl``
-    for ``best_model.zip``)."""
+def model_and_run(path: Path) -> tuple[Path, Path]:
+    """(weights, run folder): a run folder gives its final ``model.zip``; a zip gives itself and the run folder it
+    lies in (``checkpoints/`` lies in the run folder)."""
     if path.is_dir():
-        return path / "model.zip", path / "vecnormalize.pkl"
+        return path / "model.zip", path
     if path.suffix != ".zip":
         raise ValueError(f"ppo: expects a run folder or a .zip model, got {path}")
-    for candidate in (path.with_name(path.stem + "_vecnormalize.pkl"),
-                      path.with_name(path.stem.replace("model", "vecnormalize") + ".pkl")):
-        if candidate.exists():
-            return path, candidate
-    return path, None
+    return path, path.parent.parent if path.parent.name == "checkpoints" else path.parent
 
 
 def load_ppo(path: Path) -> PPOPolicy:
-    model, stats = model_and_stats(Path(path))
+    model, run = model_and_run(Path(path))
     if not model.exists():
         raise ValueError(f"no model at {model}")
-    return PPOPolicy(model, stats)
+    return PPOPolicy(model, run)
 
 
 def parse_policy(spec: str) -> PolicySpec:
-    """``rule:<name>``, or ``ppo:<path>[,<path>...]`` where each path (globs allowed) is one training seed."""
+    """``rule:<name>``, or ``ppo:<path>[,<path>...]`` where each path (globs allowed, absolute or relative) is one
+    training seed."""
     kind, _, target = spec.partition(":")
     if kind == "rule":
         if target not in rule_baselines.RULES:
@@ -89,12 +120,11 @@ def parse_policy(spec: str) -> PolicySpec:
     if kind == "ppo":
         runs: list[Path] = []
         for part in target.split(","):
-            matches = sorted(Path().glob(part)) if any(c in part for c in "*?[") else [Path(part)]
-            runs.extend(matches)
+            runs.extend(sorted(Path(p) for p in glob.glob(part)) if glob.has_magic(part) else [Path(part)])
         if not runs:
             raise ValueError(f"ppo: no run matches {target!r}")
         for run in runs:
-            if not model_and_stats(run)[0].exists():
+            if not model_and_run(run)[0].exists():
                 raise ValueError(f"ppo: no model at {run}")
         label = spec if len(runs) == 1 else f"ppo:{os.path.commonprefix([str(r) for r in runs])}* ({len(runs)} seeds)"
         return PolicySpec(label=label, kind="ppo", target=target, runs=runs)

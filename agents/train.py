@@ -5,123 +5,154 @@ A run folder holds:
 | file | what |
 | --- | --- |
 | ``config.yml`` | env ID, env kwargs, seed, hyperparameters, versions — enough to rerun |
-| ``model.zip`` + ``vecnormalize.pkl`` | the final policy and its observation statistics |
-| ``best_model.zip`` + ``best_vecnormalize.pkl`` | the best policy by ``EvalCallback`` (mean reward), with its statistics |
-| ``checkpoints/`` | periodic checkpoints, each written atomically, and ``latest.json`` naming the newest |
-| ``monitor/`` | SB3 ``Monitor`` CSVs of the training envs (with ``is_success``); appended to on resume |
+| ``model.zip`` + ``vecnormalize.npz`` | the final policy (weights only) and its observation statistics |
+| ``best_model.zip`` + ``best_vecnormalize.npz`` | the best policy by evaluation mean reward, with its statistics |
+| ``checkpoints/`` | ``step_N.zip`` + ``step_N_vecnormalize.npz`` + ``step_N.json`` (the logs' state at step N) |
+| ``monitor/`` | SB3 ``Monitor`` CSVs of the training envs (with ``is_success``) |
 | ``eval/evaluations.npz`` | ``EvalCallback``'s log (rewards, lengths, successes) |
-| ``tb/`` | TensorBoard logs; a resumed run continues the same curves |
+| ``tb/`` | TensorBoard logs |
 | ``wallclock.csv`` | training wall time against timesteps |
+| ``.lock`` | held (``flock``) by the training that is using the folder |
+
+Checkpoints are taken at the start of the first rollout at or after every ``checkpoint_freq`` steps (and at step 0
+and at the end), evaluations at the first step at or after every ``eval_freq`` steps. A resume (``resume=True``)
+continues from the newest checkpoint that loads and first cuts every log back to it, so that the folder reads as if
+the run had never been interrupted: the evaluations up to the checkpoint are kept, the Monitor rows, TensorBoard
+summaries and wall-clock rows after it are dropped, and the clocks go on from the checkpoint's values. Every file is
+written atomically (see ``agents.runfolder``, which also says what loading trusts).
 """
 
 from __future__ import annotations
 
-import json
-import os
 import platform
+import shutil
 import time
 from pathlib import Path
 
 import gymnasium as gym
+import numpy as np
 import stable_baselines3
 import torch
 import yaml
-from stable_baselines3 import PPO
-from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
+from stable_baselines3.common.callbacks import EvalCallback
 from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor, VecNormalize
+from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.monitor import ResultsWriter
+from stable_baselines3.common.vec_env import (DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor, VecNormalize,
+                                              sync_envs_normalization)
 
 import biped_envs
+from agents import runfolder
 from agents.config import hyperparams_for, split
+from agents.runfolder import ALGOS, Progress, RunFolderError, say
 from agents.vec_env import SB3VecEnvAdapter
 
-ALGOS = {"ppo": PPO}
 VEC_ENV_CLASSES = {"dummy": DummyVecEnv, "subproc": SubprocVecEnv}
+INFO_KEYWORDS = ("is_success",)
 
 
-def _atomic_write(path: Path, write) -> None:
-    """``write(tmp_path)`` then rename over ``path``: a reader never sees a half-written file."""
-    tmp = path.with_name(path.name + ".tmp")
-    write(tmp)
-    os.replace(tmp, path)
+class Schedule:
+    """Fires once for each multiple of ``every`` steps, at the first call at or after it; starting from a resumed
+    step count, the multiples already passed do not fire again."""
 
+    def __init__(self, every: int, start: int = 0) -> None:
+        self.every = every
+        self.next = (start // every + 1) * every
 
-def save_policy(model, vec_env: VecEnv, model_path: Path, stats_path: Path) -> None:
-    """Model and VecNormalize statistics, each written atomically."""
-    _atomic_write(model_path, model.save)
-    if isinstance(vec_env, VecNormalize):
-        _atomic_write(stats_path, lambda tmp: vec_env.save(str(tmp)))
-
-
-class AtomicCheckpointCallback(BaseCallback):
-    """Every ``save_freq`` environment steps, save model + statistics atomically and point ``latest.json`` at them."""
-
-    def __init__(self, save_freq: int, directory: Path) -> None:
-        super().__init__()
-        self.save_freq = max(1, int(save_freq))
-        self.directory = directory
-        self._last = 0
-
-    def _on_step(self) -> bool:
-        if self.num_timesteps - self._last >= self.save_freq:
-            self._last = self.num_timesteps
-            self.save()
+    def due(self, timesteps: int) -> bool:
+        if timesteps < self.next:
+            return False
+        self.next = (timesteps // self.every + 1) * self.every
         return True
 
-    def save(self) -> None:
-        self.directory.mkdir(parents=True, exist_ok=True)
-        stem = f"step_{self.num_timesteps}"
-        save_policy(self.model, self.model.get_env(), self.directory / f"{stem}.zip",
-                    self.directory / f"{stem}_vecnormalize.pkl")
-        latest = {"timesteps": self.num_timesteps, "model": f"{stem}.zip", "vecnormalize": f"{stem}_vecnormalize.pkl"}
-        _atomic_write(self.directory / "latest.json", lambda tmp: tmp.write_text(json.dumps(latest)))
 
+class RunCallback(EvalCallback):
+    """EvalCallback on a schedule of timesteps (not of calls, which restart at 0 on a resume), writing its log and
+    the best model atomically, plus the wall-clock log and the checkpoints, all carrying on from ``progress``."""
 
-class WallClockCallback(BaseCallback):
-    """Appends (timesteps, wall seconds of training) to ``wallclock.csv`` every ``every`` steps, so that "time to
-    reach a success rate" can be read in wall time. A resumed run carries on from the seconds already logged."""
-
-    def __init__(self, every: int, path: Path) -> None:
-        super().__init__()
-        self.every = max(1, int(every))
-        self.path = path
-        self._last = 0
-        self._offset = 0.0
-        self._started = 0.0
+    def __init__(self, eval_env: VecEnv, out: Path, progress: Progress, eval_freq: int, eval_episodes: int,
+                 checkpoint_freq: int, model) -> None:
+        super().__init__(eval_env, n_eval_episodes=eval_episodes, eval_freq=eval_freq, deterministic=True,
+                         verbose=0, warn=False)
+        self.out = out
+        evaluations = progress.evaluations
+        self.evaluations_timesteps = list(evaluations["timesteps"])
+        self.evaluations_results = list(evaluations["results"])
+        self.evaluations_length = list(evaluations["ep_lengths"])
+        self.evaluations_successes = list(evaluations["successes"])
+        self.best_mean_reward = max((float(np.mean(r)) for r in self.evaluations_results), default=-np.inf)
+        self.wallclock = [list(row) for row in progress.wallclock]
+        self._seconds_before = progress.seconds
+        self._clocks = progress.monitor_clocks
+        self._evaluations = Schedule(eval_freq, progress.timesteps)
+        self._checkpoints = Schedule(checkpoint_freq, progress.timesteps)
+        self._wallclock = Schedule(min(eval_freq, checkpoint_freq), progress.timesteps)
+        self._started = time.time()
+        self.model = model  # learn() sets it again; the step-0 checkpoint needs it before
 
     def _on_training_start(self) -> None:
-        if self.path.exists():
-            rows = self.path.read_text().strip().splitlines()[1:]
-            self._offset = float(rows[-1].split(",")[1]) if rows else 0.0
-        else:
-            self.path.write_text("timesteps,seconds\n")
         self._started = time.time()
-        self._last = self.num_timesteps
+        for name, _, set_clock in runfolder.monitors(self.training_env):
+            set_clock(self._clocks.get(name, 0.0))
+
+    def seconds(self) -> float:
+        return self._seconds_before + time.time() - self._started
+
+    def progress(self) -> Progress:
+        return Progress(timesteps=int(self.model.num_timesteps), seconds=self.seconds(),
+                        monitor_clocks={name: clock() for name, clock, _ in runfolder.monitors(self.training_env)},
+                        evaluations={"timesteps": self.evaluations_timesteps, "results": self.evaluations_results,
+                                     "ep_lengths": self.evaluations_length,
+                                     "successes": self.evaluations_successes},
+                        wallclock=self.wallclock)
+
+    def checkpoint(self) -> None:
+        runfolder.save_checkpoint(self.model, self.out / "checkpoints", self.progress())
+
+    def _on_rollout_start(self) -> None:
+        # Between rollouts the weights hold every update so far and the step count is a whole number of
+        # rollouts, so a resumed run ends at the same step count as an uninterrupted one.
+        if self._checkpoints.due(self.num_timesteps):
+            self.checkpoint()
 
     def _on_step(self) -> bool:
-        if self.num_timesteps - self._last >= self.every:
-            self._last = self.num_timesteps
-            with open(self.path, "a") as handle:
-                handle.write(f"{self.num_timesteps},{self._offset + time.time() - self._started:.3f}\n")
+        if self._evaluations.due(self.num_timesteps):
+            self.evaluate()
+        if self._wallclock.due(self.num_timesteps):
+            self.wallclock.append([self.num_timesteps, round(self.seconds(), 3)])
+            runfolder.write_wallclock(self.out / "wallclock.csv", self.wallclock)
         return True
 
-
-class SaveStatsOnBest(BaseCallback):
-    """Called by EvalCallback on a new best model: save the VecNormalize statistics that go with it."""
-
-    def __init__(self, path: Path) -> None:
-        super().__init__()
-        self.path = path
-
-    def _on_step(self) -> bool:
-        env = self.model.get_env()
-        if isinstance(env, VecNormalize):
-            _atomic_write(self.path, lambda tmp: env.save(str(tmp)))
-        return True
+    def evaluate(self) -> None:
+        """EvalCallback's evaluation, logged the same way (``eval/`` in TensorBoard, ``evaluations.npz``)."""
+        if self.model.get_vec_normalize_env() is not None:
+            sync_envs_normalization(self.training_env, self.eval_env)
+        self._is_success_buffer = []
+        rewards, lengths = evaluate_policy(self.model, self.eval_env, n_eval_episodes=self.n_eval_episodes,
+                                           deterministic=True, return_episode_rewards=True, warn=False,
+                                           callback=self._log_success_callback)
+        self.evaluations_timesteps.append(int(self.num_timesteps))
+        self.evaluations_results.append([float(r) for r in rewards])
+        self.evaluations_length.append([int(n) for n in lengths])
+        if self._is_success_buffer:
+            self.evaluations_successes.append([bool(s) for s in self._is_success_buffer])
+            self.logger.record("eval/success_rate", float(np.mean(self._is_success_buffer)))
+        runfolder.write_evaluations(self.out / "eval" / "evaluations.npz", self.progress().evaluations)
+        mean_reward = float(np.mean(rewards))
+        self.last_mean_reward = mean_reward
+        self.logger.record("eval/mean_reward", mean_reward)
+        self.logger.record("eval/mean_ep_length", float(np.mean(lengths)))
+        self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
+        self.logger.dump(self.num_timesteps)
+        if mean_reward > self.best_mean_reward:
+            self.best_mean_reward = mean_reward
+            runfolder.save_policy(self.model, self.out / "best_model.zip")
 
 
 def build_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict, monitor_dir: Path | None,
                   vec: str, append_monitor: bool = False) -> VecEnv:
+    """The training (or, without ``monitor_dir``, evaluation) VecEnv; ``append_monitor`` continues the Monitor
+    CSVs already in ``monitor_dir`` (a resume cuts them back to its checkpoint first)."""
     if vec == "batched":  # the native batched analytic walkers (biped_envs.vector), one kernel for all envs
         batched = SB3VecEnvAdapter(gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point",
                                                 **env_kwargs))
@@ -130,95 +161,177 @@ def build_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict, monitor
             return batched
         monitor_dir.mkdir(parents=True, exist_ok=True)
         path = monitor_dir / "batched.monitor.csv"
-        if append_monitor and path.exists():  # VecMonitor cannot append: keep the earlier part beside it
-            os.replace(path, monitor_dir / f"batched.{int(time.time())}.monitor.csv")
-        return VecMonitor(batched, str(path), info_keywords=("is_success",))
+        monitor = VecMonitor(batched, None, info_keywords=INFO_KEYWORDS)
+        # VecMonitor always starts its file anew: give it SB3's appending writer instead.
+        monitor.results_writer = ResultsWriter(str(path), header={"t_start": monitor.t_start, "env_id": env_id},
+                                               extra_keys=INFO_KEYWORDS,
+                                               override_existing=not (append_monitor and path.exists()))
+        return monitor
     if vec not in VEC_ENV_CLASSES:
         raise ValueError(f"vec must be one of {sorted(VEC_ENV_CLASSES) + ['batched']}, got {vec!r}")
     return make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs,
                         monitor_dir=None if monitor_dir is None else str(monitor_dir),
-                        monitor_kwargs={"info_keywords": ("is_success",), "override_existing": not append_monitor},
+                        monitor_kwargs={"info_keywords": INFO_KEYWORDS, "override_existing": not append_monitor},
                         vec_env_cls=VEC_ENV_CLASSES[vec])
 
 
-def _check_run_size(total: int, n_envs: int) -> None:
-    if total < 1:
-        raise ValueError(f"timesteps must be >= 1, got {total}")
-    if n_envs < 1:
-        raise ValueError(f"n_envs must be >= 1, got {n_envs}")
+def _check_count(name: str, value, minimum: int = 1) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) \
+            or value != int(value) or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def _cut_logs(out: Path, progress: Progress) -> None:
+    """Every log back to the checkpoint's step (see the module docstring)."""
+    dropped = sum(runfolder.cut_monitor_log(out / "monitor" / name, clock)
+                  for name, clock in progress.monitor_clocks.items())
+    if (out / "tb").is_dir():
+        runfolder.cut_tensorboard(out / "tb", progress.timesteps)
+    runfolder.write_evaluations(out / "eval" / "evaluations.npz", progress.evaluations)
+    runfolder.write_wallclock(out / "wallclock.csv", progress.wallclock)
+    if dropped:
+        say(f"dropped {dropped} Monitor rows logged after step {progress.timesteps}")
+
+
+def _final_is_written(out: Path, steps: int, normalize: bool, obs_shape) -> bool:
+    try:
+        if runfolder.read_weights(out / "model.zip").num_timesteps != steps:
+            return False
+        return not normalize or runfolder.read_stats(out / "vecnormalize.npz", obs_shape)["timesteps"] == steps
+    except RunFolderError:
+        return False
 
 
 def train(env_id: str, algo: str = "ppo", timesteps: float | None = None, seed: int = 0,
           env_kwargs: dict | None = None, n_envs: int | None = None, out: Path | str | None = None,
           resume: bool = False, progress_bar: bool = False, eval_freq: int = 20_000, eval_episodes: int = 10,
           checkpoint_freq: int = 50_000, vec: str = "dummy", hyperparams: dict | None = None,
-          verbose: int = 0) -> Path:
-    """Train ``algo`` on ``env_id``; returns the run folder. With ``resume`` continue the run in ``out`` from its
-    latest checkpoint up to its configured number of timesteps (or ``timesteps``, which then extends it),
-    appending to its logs."""
+          verbose: int = 0, overwrite: bool = False) -> Path:
+    """Train ``algo`` on ``env_id``; returns the run folder (default ``runs/<env>_<algo>_seed<seed>`` under the
+    current directory). A fresh run refuses a folder that holds a run unless ``overwrite``. With ``resume``
+    continue the run in ``out`` from its newest checkpoint that loads up to its configured number of timesteps
+    (or ``timesteps``, which then extends it); a finished run is completed (its final files written) or left as
+    it is. Raises RunFolderError (a ValueError) for a folder that cannot be used, with what to do about it."""
+    eval_freq, eval_episodes = _check_count("eval_freq", eval_freq), _check_count("eval_episodes", eval_episodes)
+    checkpoint_freq = _check_count("checkpoint_freq", checkpoint_freq)
+    if resume and overwrite:
+        raise ValueError("resume and overwrite exclude each other")
+    torch.set_num_threads(1)  # small MLPs: threads only contend with the envs on 2 cores
+    if resume:
+        if out is None:
+            raise ValueError("resume needs the run folder (out)")
+        out = Path(out)
+        runfolder.read_config(out)  # before taking the lock, which would create a missing folder
+        with runfolder.locked(out):
+            _say_removed(out)
+            return _resume(out, timesteps, progress_bar, eval_freq, eval_episodes, checkpoint_freq, verbose)
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {sorted(ALGOS)}, got {algo!r}")
-    if not resume and env_id not in gym.registry:
-        ours = sorted(name for name in gym.registry if name.startswith("biped_envs/"))
-        raise ValueError(f"unknown env {env_id!r}; biped_envs registers {ours}")
+    runfolder.check_env_id(env_id)
+    hyperparams = runfolder.check_hyperparams(hyperparams or hyperparams_for(env_id, algo), algo)
+    env_kwargs = dict(env_kwargs or {})
+    n_envs = _check_count("n_envs", n_envs if n_envs is not None else hyperparams.get("n_envs", 1))
+    total = _check_count("timesteps", float(timesteps if timesteps is not None else hyperparams["n_timesteps"]))
+    if vec not in runfolder.VEC_MODES:
+        raise ValueError(f"vec must be one of {list(runfolder.VEC_MODES)}, got {vec!r}")
+    gym.make(env_id, **env_kwargs).close()  # bad env kwargs fail here, before the folder is touched
     out = Path(out) if out is not None else Path("runs") / f"{env_id.split('/')[-1]}_{algo}_seed{seed}"
-    torch.set_num_threads(1)  # small MLPs: threads only contend with the envs on 2 cores
-    config_path = out / "config.yml"
-    if resume:
-        if not config_path.exists():
-            raise ValueError(f"--resume needs a run folder with config.yml; {out} has none")
-        config = yaml.safe_load(config_path.read_text())
-        env_id, algo, seed = config["env_id"], config["algo"], config["seed"]
-        env_kwargs, hyperparams, n_envs, vec = config["env_kwargs"], config["hyperparams"], config["n_envs"], \
-            config["vec"]
-        total = int(float(timesteps)) if timesteps is not None else config["timesteps"]
-        if total != config["timesteps"]:  # a resume may extend the run
-            config["timesteps"] = total
-            config_path.write_text(yaml.safe_dump(config, sort_keys=False))
-    else:
-        hyperparams = hyperparams or hyperparams_for(env_id, algo)
-        env_kwargs = dict(env_kwargs or {})
-        n_envs = int(n_envs) if n_envs is not None else int(hyperparams.get("n_envs", 1))
-        total = int(float(timesteps if timesteps is not None else hyperparams["n_timesteps"]))
-        _check_run_size(total, n_envs)
-        out.mkdir(parents=True, exist_ok=True)
-        config = {"env_id": env_id, "algo": algo, "seed": seed, "env_kwargs": env_kwargs, "n_envs": n_envs,
-                  "timesteps": total, "vec": vec, "hyperparams": hyperparams,
-                  "versions": {"biped_envs": biped_envs.__version__, "stable_baselines3": stable_baselines3.__version__,
-                               "torch": str(torch.__version__), "gymnasium": gym.__version__,
-                               "python": platform.python_version()}}
-        config_path.write_text(yaml.safe_dump(config, sort_keys=False))
-    _check_run_size(total, n_envs)
-    run, algo_kwargs = split(hyperparams)
-    venv = build_vec_env(env_id, n_envs, seed, env_kwargs, out / "monitor", vec, append_monitor=resume)
+    existing = [name for name in runfolder.RUN_ENTRIES if (out / name).exists()]
+    if existing and not overwrite:
+        raise RunFolderError(f"{out} already holds a run ({', '.join(existing)}): resume it with --resume, "
+                             "replace it with --overwrite, or choose another --out")
+    config = {"env_id": env_id, "algo": algo, "seed": seed, "env_kwargs": env_kwargs, "n_envs": n_envs,
+              "timesteps": total, "vec": vec, "hyperparams": hyperparams,
+              "versions": {"biped_envs": biped_envs.__version__, "stable_baselines3": stable_baselines3.__version__,
+                           "torch": str(torch.__version__), "gymnasium": gym.__version__,
+                           "python": platform.python_version()}}
+    with runfolder.locked(out):
+        for name in existing:
+            shutil.rmtree(out / name) if (out / name).is_dir() else (out / name).unlink()
+        _say_removed(out)
+        venv, eval_env, model = _build(out, config, None, verbose, append_monitor=False)
+        runfolder.atomic_write_text(out / "config.yml", yaml.safe_dump(config, sort_keys=False))
+        callback = RunCallback(eval_env, out, Progress(), eval_freq, eval_episodes, checkpoint_freq, model)
+        _learn(out, model, callback, total, progress_bar, resume=False)
+        venv.close()
+        eval_env.close()
+    return out
+
+
+def _say_removed(out: Path) -> None:
+    removed = runfolder.remove_temporaries(out)
+    if removed:
+        say(f"removed {len(removed)} partial files left by an interrupted write: "
+            f"{', '.join(str(p.relative_to(out)) for p in removed)}")
+
+
+def _build(out: Path, config: dict, stats: dict | None, verbose: int, append_monitor: bool):
+    """(training env, evaluation env, model) for ``config``; ``stats`` are the VecNormalize statistics to start
+    from (None: fresh ones)."""
+    run, algo_kwargs = split(config["hyperparams"])
+    env_id, n_envs, seed, env_kwargs = config["env_id"], config["n_envs"], config["seed"], config["env_kwargs"]
+    venv = build_vec_env(env_id, n_envs, seed, env_kwargs, out / "monitor", config["vec"], append_monitor)
     eval_env = build_vec_env(env_id, 1, seed + 10_000, env_kwargs, None, "dummy")
-    if vec == "batched":  # EvalCallback syncs VecNormalize through wrappers of the same depth as the training env's
+    if config["vec"] == "batched":  # EvalCallback syncs VecNormalize through wrappers of the same depth
         eval_env = VecMonitor(eval_env)
-    checkpoints = out / "checkpoints"
-    if resume and (checkpoints / "latest.json").exists():
-        latest = json.loads((checkpoints / "latest.json").read_text())
-        if run.get("normalize"):
-            venv = VecNormalize.load(str(checkpoints / latest["vecnormalize"]), venv)
-        model = ALGOS[algo].load(checkpoints / latest["model"], env=venv, tensorboard_log=str(out / "tb"),
-                                 verbose=verbose)
-    else:
-        if run.get("normalize"):
-            venv = VecNormalize(venv, gamma=algo_kwargs.get("gamma", 0.99))
-        model = ALGOS[algo](run.get("policy", "MlpPolicy"), venv, seed=seed, tensorboard_log=str(out / "tb"),
-                            verbose=verbose, **algo_kwargs)
     if run.get("normalize"):
+        venv = runfolder.normalized(venv, stats, training=True) if stats is not None else \
+            VecNormalize(venv, gamma=algo_kwargs.get("gamma", 0.99))
         eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
-    checkpoint = AtomicCheckpointCallback(checkpoint_freq, checkpoints)
-    evaluation = EvalCallback(eval_env, n_eval_episodes=eval_episodes, eval_freq=max(1, eval_freq // n_envs),
-                              best_model_save_path=str(out), log_path=str(out / "eval"), deterministic=True,
-                              callback_on_new_best=SaveStatsOnBest(out / "best_vecnormalize.pkl"), verbose=0)
-    wall_clock = WallClockCallback(min(eval_freq, checkpoint_freq), out / "wallclock.csv")
-    remaining = total - model.num_timesteps
-    if remaining > 0:
-        model.learn(remaining, callback=CallbackList([checkpoint, evaluation, wall_clock]),
-                    progress_bar=progress_bar, reset_num_timesteps=not resume, tb_log_name=algo.upper())
-    checkpoint.save()
-    save_policy(model, model.get_env(), out / "model.zip", out / "vecnormalize.pkl")
+    model = runfolder.make_model(config, venv)
+    model.tensorboard_log, model.verbose = str(out / "tb"), verbose
+    return venv, eval_env, model
+
+
+def _learn(out: Path, model, callback: RunCallback, total: int, progress_bar: bool, resume: bool) -> None:
+    """Learn up to ``total`` steps, then the last checkpoint and the final model; a full disk stops it with the
+    last good checkpoint named."""
+    try:
+        if not resume:
+            callback.checkpoint()  # step 0: a run killed in its first rollout resumes from here
+        if total > model.num_timesteps:
+            model.learn(total - model.num_timesteps, callback=callback, progress_bar=progress_bar,
+                        reset_num_timesteps=not resume, tb_log_name=model.__class__.__name__)
+        if model.num_timesteps not in runfolder.checkpoint_steps(out / "checkpoints"):
+            callback.checkpoint()
+        runfolder.save_policy(model, out / "model.zip")
+    except OSError as error:
+        if not runfolder.is_disk_full(error):
+            raise
+        steps = runfolder.checkpoint_steps(out / "checkpoints")
+        last = f"checkpoints/step_{steps[0]}" if steps else "none"
+        raise RunFolderError(f"disk full while training in {out} at step {model.num_timesteps} ({error}); "
+                             f"training stopped, last good checkpoint: {last}; free space and run again with "
+                             "--resume") from error
+
+
+def _resume(out: Path, timesteps, progress_bar: bool, eval_freq: int, eval_episodes: int, checkpoint_freq: int,
+            verbose: int) -> Path:
+    config = runfolder.read_config(out)
+    normalize = bool(config["hyperparams"].get("normalize"))
+    env_id, env_kwargs = config["env_id"], config["env_kwargs"]
+    # Find the checkpoint on a model of the same shape before touching any log.
+    probe = runfolder.make_model(config, DummyVecEnv([lambda: gym.make(env_id, **env_kwargs)] * config["n_envs"]),
+                                 seeded=False)
+    progress, stats, weights = runfolder.load_newest_checkpoint(out / "checkpoints", probe, normalize)
+    probe.get_env().close()
+    total = config["timesteps"] if timesteps is None else _check_count("timesteps", float(timesteps))
+    if total < progress.timesteps:
+        raise RunFolderError(f"{out} already has {progress.timesteps} timesteps; timesteps={total} cannot shorten it")
+    if progress.timesteps >= total and _final_is_written(out, progress.timesteps, normalize,
+                                                         probe.observation_space.shape):
+        say(f"{out} is complete ({progress.timesteps} timesteps); pass more --timesteps to extend it")
+        return out
+    say(f"resuming {out} from checkpoints/step_{progress.timesteps} ({progress.timesteps} timesteps)")
+    _cut_logs(out, progress)
+    if total != config["timesteps"]:  # a resume may extend the run; the run can start now
+        config["timesteps"] = total
+        runfolder.atomic_write_text(out / "config.yml", yaml.safe_dump(config, sort_keys=False))
+    venv, eval_env, model = _build(out, config, stats, verbose, append_monitor=True)
+    runfolder.load_weights(model, weights, out / "checkpoints" / f"step_{progress.timesteps}.zip")
+    callback = RunCallback(eval_env, out, progress, eval_freq, eval_episodes, checkpoint_freq, model)
+    _learn(out, model, callback, total, progress_bar, resume=True)
     venv.close()
     eval_env.close()
     return out

@@ -1,7 +1,5 @@
 """Training, resuming and evaluating: fast versions of what train.py and agents.evaluate do."""
 
-import json
-
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -11,6 +9,7 @@ import biped_envs  # noqa: F401
 from agents.config import hyperparams_for, load_all
 from agents.evaluate import evaluate
 from agents.policies import load_ppo, parse_policy
+from agents.runfolder import checkpoint_steps, normalized
 from agents.train import train
 
 ENV = "biped_envs/CompassGaitWalk-v0"
@@ -39,8 +38,8 @@ def tiny_run(tmp_path_factory):
 
 
 def test_training_writes_a_complete_run_folder(tiny_run):
-    for name in ("config.yml", "model.zip", "vecnormalize.pkl", "best_model.zip", "best_vecnormalize.pkl",
-                 "wallclock.csv", "eval/evaluations.npz", "checkpoints/latest.json", "monitor/0.monitor.csv"):
+    for name in ("config.yml", "model.zip", "vecnormalize.npz", "best_model.zip", "best_vecnormalize.npz",
+                 "wallclock.csv", "eval/evaluations.npz", "checkpoints/step_256.json", "monitor/0.monitor.csv"):
         assert (tiny_run / name).exists(), name
     assert list((tiny_run / "tb").iterdir())
     config = yaml.safe_load((tiny_run / "config.yml").read_text())
@@ -51,8 +50,7 @@ def test_training_writes_a_complete_run_folder(tiny_run):
 def test_resume_continues_from_the_checkpoint_and_keeps_the_logs(tiny_run):
     monitor_before = (tiny_run / "monitor" / "0.monitor.csv").read_text()
     train(ENV, timesteps=512, out=tiny_run, resume=True, eval_freq=128, eval_episodes=1, checkpoint_freq=128)
-    latest = json.loads((tiny_run / "checkpoints" / "latest.json").read_text())
-    assert latest["timesteps"] == 512
+    assert max(checkpoint_steps(tiny_run / "checkpoints")) == 512
     assert (tiny_run / "monitor" / "0.monitor.csv").read_text().startswith(monitor_before)
     clock = np.loadtxt(tiny_run / "wallclock.csv", delimiter=",", skiprows=1, ndmin=2)
     assert clock[-1, 0] == 512 and np.all(np.diff(clock[:, 1]) >= 0)
@@ -67,14 +65,12 @@ def test_saved_policy_predicts_valid_actions(tiny_run):
 
 
 def test_saved_policy_acts_as_sb3_with_its_frozen_vecnormalize(tiny_run):
-    """PPOPolicy applies the statistics itself; SB3's own path (VecNormalize.load, training off) must agree."""
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+    """PPOPolicy applies the statistics itself; SB3's VecNormalize (training off) holding them must agree."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
 
-    venv = VecNormalize.load(str(tiny_run / "vecnormalize.pkl"), DummyVecEnv([lambda: gym.make(ENV)]))
-    venv.training = False
-    model = PPO.load(tiny_run / "model.zip", device="cpu")
     policy = load_ppo(tiny_run)
+    venv = normalized(DummyVecEnv([lambda: gym.make(ENV)]), policy.stats, training=False)
+    model = policy.model
     raw = venv.reset()
     for _ in range(20):
         ours, _ = policy.predict(venv.get_original_obs())
@@ -85,7 +81,7 @@ def test_saved_policy_acts_as_sb3_with_its_frozen_vecnormalize(tiny_run):
 
 def test_evaluation_runs_rules_and_ppo_and_writes_every_output(tiny_run, tmp_path):
     out = evaluate("biped_envs/CompassGaitRecover-v0", ["rule:thesis", f"ppo:{tiny_run}"], episodes=2,
-                   out=tmp_path, push_forces=[0.0, 40.0], push_episodes=1)
+                   out=tmp_path, push_forces=[0.0, 40.0], push_episodes=1, transfer=True)
     for name in ("report.md", "episodes.csv", "summary.csv", "success_vs_push.csv", "time_to_rule_success.csv",
                  "learning_curves.png", "success_vs_push.png", "phase_portraits.png", "zmp_traces.png",
                  "rule_thesis-episode-0.mp4"):
