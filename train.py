@@ -5,7 +5,9 @@
     python train.py --env biped_envs/CompassGaitRecover-v0 --env-kwargs '{"push_force_range": [40, 40]}'
     python train.py --out runs/my_run --resume                 # continue an interrupted run
 
-Hyperparameters come from agents/hyperparams/<algo>.yml; runs go to runs/<env>_<algo>_seed<seed>/ unless --out.
+Hyperparameters come from agents/hyperparams/<algo>.yml; runs go to runs/<env>_<algo>_seed<seed>/ under the
+current directory unless --out (the demo to runs/demo/). An existing run folder is refused unless --resume or
+--overwrite; one training at a time holds a folder.
 Evaluate and compare with ``python -m agents.evaluate`` (see its --help).
 """
 
@@ -13,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -30,7 +33,7 @@ def demo() -> None:
     print(f"Training PPO on {DEMO_ENV} for {DEMO_TIMESTEPS} timesteps (a short demo; see docs/results.md for "
           "the full experiment)...")
     run = train(DEMO_ENV, timesteps=DEMO_TIMESTEPS, seed=0, out=DEMO_OUT / "ppo_seed0", eval_freq=20_000,
-                eval_episodes=5, checkpoint_freq=20_000, progress_bar=True)
+                eval_episodes=5, checkpoint_freq=20_000, progress_bar=True, overwrite=True)
     print(f"trained in {time.time() - started:.0f} s; comparing with the rules on the same seeds...")
     report = evaluate(DEMO_ENV, ["rule:thesis", "rule:virtual_gravity", f"ppo:{run}"], episodes=10,
                       out=DEMO_OUT / "eval", video=True)
@@ -50,6 +53,8 @@ def main() -> None:
     parser.add_argument("--vec", default="dummy", help="dummy, subproc or batched (native analytic batch)")
     parser.add_argument("--out", type=Path, default=None, help="run folder")
     parser.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
+    parser.add_argument("--overwrite", action="store_true", help="replace the run already in --out")
+    parser.add_argument("--checkpoint-freq", type=int, default=50_000, help="timesteps between checkpoints")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     args = parser.parse_args()
     if args.env is None and not args.resume:
@@ -57,8 +62,13 @@ def main() -> None:
         return
     if args.resume and args.out is None:
         parser.error("--resume needs --out (the run folder)")
-    run = train(args.env or "", args.algo, args.timesteps, args.seed, args.env_kwargs, args.n_envs, args.out,
-                resume=args.resume, progress_bar=not args.no_progress, vec=args.vec)
+    try:
+        run = train(args.env or "", args.algo, args.timesteps, args.seed, args.env_kwargs, args.n_envs, args.out,
+                    resume=args.resume, progress_bar=not args.no_progress, vec=args.vec,
+                    checkpoint_freq=args.checkpoint_freq, overwrite=args.overwrite)
+    except ValueError as error:  # bad arguments, a run folder in use, complete or corrupt, a full disk
+        print(f"error: {error}", file=sys.stderr)
+        raise SystemExit(2) from None
     print(f"run folder: {run}")
 
 

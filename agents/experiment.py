@@ -4,7 +4,7 @@
     python -m agents.experiment --evaluate-only                                # re-evaluate the committed agents
 
 Trained policies are kept as the RL Zoo's trained-agents collection does: ``trained_agents/ppo/<env>_seed<k>/``
-holds ``model.zip``, ``vecnormalize.pkl``, ``config.yml`` and the training logs the report reads
+holds ``model.zip``, ``vecnormalize.npz``, ``config.yml`` and the training logs the report reads
 (``eval/evaluations.npz``, ``wallclock.csv``), so ``python -m agents.evaluate`` reproduces every number without
 retraining. Training runs themselves go to ``runs/`` (not committed).
 """
@@ -36,7 +36,7 @@ TASKS = {
 }
 PUSH_FORCES = [0.0, 20.0, 40.0, 60.0, 80.0, 100.0]
 AGENTS_DIR = Path("trained_agents/ppo")
-KEPT_FILES = ("model.zip", "vecnormalize.pkl", "config.yml", "wallclock.csv", "eval/evaluations.npz")
+KEPT_FILES = ("model.zip", "vecnormalize.npz", "config.yml", "wallclock.csv", "eval/evaluations.npz")
 
 
 def agent_dir(env_id: str, seed: int) -> Path:

@@ -39,6 +39,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.save_util import load_from_zip_file, save_to_zip_file
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecMonitor, VecNormalize
 
+import biped_envs  # noqa: F401  (registers the env IDs a config may name)
 from agents.config import RUN_KEYS
 
 ALGOS = {"ppo": PPO}
@@ -62,20 +63,32 @@ def say(message: str) -> None:
 
 
 # --- atomic writes -------------------------------------------------------------------------------------------
-def atomic_write(path: Path, data: bytes) -> None:
-    """``data`` to ``path`` through ``path.tmp``, fsync and rename; on any error the tmp file is removed and the old
-    ``path`` is left as it was."""
-    tmp = path.with_name(path.name + ".tmp")
+def _write_durably(path: Path, data: bytes) -> None:
+    with open(path, "wb") as handle:
+        handle.write(data)
+        handle.flush()
+        os.fsync(handle.fileno())
+
+
+def atomic_write_many(files: list[tuple[Path, bytes]]) -> None:
+    """Each ``(path, data)`` to ``path.tmp`` (flushed to disk), then all renamed over the old files: a full disk or
+    any other error while writing leaves every old file as it was (and no tmp file). A kill between two renames can
+    still part files that belong together, so such files carry a step count that their loader compares."""
+    temporaries = [(path.with_name(path.name + ".tmp"), path, data) for path, data in files]
     try:
-        with open(tmp, "wb") as handle:
-            handle.write(data)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
+        for tmp, _, data in temporaries:
+            _write_durably(tmp, data)
     except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
+        for tmp, _, _ in temporaries:
+            with contextlib.suppress(FileNotFoundError):
+                tmp.unlink()
         raise
+    for tmp, path, _ in temporaries:
+        os.replace(tmp, path)
+
+
+def atomic_write(path: Path, data: bytes) -> None:
+    atomic_write_many([(path, data)])
 
 
 def atomic_write_text(path: Path, text: str) -> None:
@@ -193,12 +206,16 @@ def make_model(config: dict, env, seeded: bool = True):
 
 
 # --- weights -------------------------------------------------------------------------------------------------
-def save_weights(model, path: Path) -> None:
+def weights_bytes(model) -> bytes:
     """The model's ``state_dict``s in SB3's zip layout, with a plain-JSON ``data`` entry (no pickled objects)."""
     buffer = io.BytesIO()
     data = {"format": WEIGHTS_FORMAT, "num_timesteps": int(model.num_timesteps), "_n_updates": int(model._n_updates)}
     save_to_zip_file(buffer, data=data, params=model.get_parameters())
-    atomic_write(path, buffer.getvalue())
+    return buffer.getvalue()
+
+
+def save_weights(model, path: Path) -> None:
+    atomic_write(path, weights_bytes(model))
 
 
 @dataclass
@@ -239,13 +256,18 @@ def load_weights(model, weights: Weights, path: Path, with_optimizer: bool = Tru
 
 
 # --- VecNormalize statistics ---------------------------------------------------------------------------------
-def save_stats(venv: VecNormalize, path: Path, timesteps: int) -> None:
+def stats_bytes(venv: VecNormalize, timesteps: int) -> bytes:
+    """VecNormalize's statistics and settings as an ``.npz`` of plain arrays."""
     buffer = io.BytesIO()
     np.savez(buffer, obs_mean=venv.obs_rms.mean, obs_var=venv.obs_rms.var, obs_count=venv.obs_rms.count,
              ret_mean=venv.ret_rms.mean, ret_var=venv.ret_rms.var, ret_count=venv.ret_rms.count,
              clip_obs=venv.clip_obs, clip_reward=venv.clip_reward, gamma=venv.gamma, epsilon=venv.epsilon,
              norm_obs=venv.norm_obs, norm_reward=venv.norm_reward, timesteps=timesteps)
-    atomic_write(path, buffer.getvalue())
+    return buffer.getvalue()
+
+
+def save_stats(venv: VecNormalize, path: Path, timesteps: int) -> None:
+    atomic_write(path, stats_bytes(venv, timesteps))
 
 
 def read_stats(path: Path, obs_shape: tuple[int, ...]) -> dict:
@@ -289,12 +311,12 @@ def stats_path_for(model_path: Path) -> Path:
 
 
 def save_policy(model, model_path: Path) -> None:
-    """Statistics (if any) then weights, each atomic; both carry the step count, so a pair torn apart by a kill
-    between the two writes is detected on loading."""
+    """Weights and statistics (if any), together (``atomic_write_many``)."""
+    files = [(model_path, weights_bytes(model))]
     env = model.get_env()
     if isinstance(env, VecNormalize):
-        save_stats(env, stats_path_for(model_path), model.num_timesteps)
-    save_weights(model, model_path)
+        files.insert(0, (stats_path_for(model_path), stats_bytes(env, model.num_timesteps)))
+    atomic_write_many(files)
 
 
 # --- checkpoints ---------------------------------------------------------------------------------------------
