@@ -38,19 +38,21 @@ import os, signal, sys
 from pathlib import Path
 from stable_baselines3.common.vec_env import DummyVecEnv
 from agents import runfolder
+from agents.vec_env import SB3VecEnvAdapter
 from agents.config import hyperparams_for
 from agents.train import train
-out, point, total = sys.argv[1], sys.argv[2], int(sys.argv[3])
+out, point, total, vec = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
 kind, _, value = point.partition(":")
 if kind == "step":
-    step_wait, calls = DummyVecEnv.step_wait, [0]
+    venv_class = SB3VecEnvAdapter if vec == "batched" else DummyVecEnv
+    step_wait, calls = venv_class.step_wait, [0]
     def counted(self):
         if self.num_envs == {n_envs}:
             calls[0] += 1
             if calls[0] == int(value):
                 os.kill(os.getpid(), signal.SIGKILL)
         return step_wait(self)
-    DummyVecEnv.step_wait = counted
+    venv_class.step_wait = counted
 elif kind == "write":
     write = runfolder._write_durably
     def torn(path, data):
@@ -61,13 +63,13 @@ elif kind == "write":
     runfolder._write_durably = torn
 params = hyperparams_for("{env}")
 params.update(n_steps=64, batch_size=64, n_epochs=1, n_envs={n_envs})
-train("{env}", timesteps=total, seed=0, out=out, hyperparams=params, **{schedule})
+train("{env}", timesteps=total, seed=0, out=out, hyperparams=params, vec=vec, **{schedule})
 """.format(n_envs=N_ENVS, env=ENV, schedule=SCHEDULE)
 
 
-def killed_run(out: Path, point: str, total: int = TOTAL) -> None:
+def killed_run(out: Path, point: str, vec: str = "dummy") -> None:
     """Train in a subprocess that SIGKILLs itself at ``point``."""
-    result = subprocess.run([sys.executable, "-c", DRIVER, str(out), point, str(total)], cwd=ROOT,
+    result = subprocess.run([sys.executable, "-c", DRIVER, str(out), point, str(TOTAL), vec], cwd=ROOT,
                             capture_output=True, text=True, timeout=300)
     assert result.returncode == -signal.SIGKILL, result.stderr[-2000:]
 
@@ -124,7 +126,8 @@ def assert_reads_as_uninterrupted(out: Path, before: dict, checkpoint: int) -> N
     for name, rows in before["monitor"].items():
         table = np.loadtxt(out / "monitor" / name, delimiter=",", skiprows=2, usecols=(0, 1, 2), ndmin=2)
         assert np.all(np.diff(table[:, 2]) >= 0), f"{name}: t goes backwards"
-        assert table[:, 1].sum() <= TOTAL // N_ENVS, f"{name}: more episode steps than the env took"
+        steps_taken = TOTAL if name == "batched.monitor.csv" else TOTAL // N_ENVS  # all envs, or one
+        assert table[:, 1].sum() <= steps_taken, f"{name}: more episode steps than the envs took"
         kept = [row for row in rows if len(row.split(",")) == 4 and float(row.split(",")[2]) <= clocks[name]]
         assert monitor_rows(out / "monitor" / name)[: len(kept)] == kept  # the rows up to the checkpoint, once
     clock = np.loadtxt(out / "wallclock.csv", delimiter=",", skiprows=1, ndmin=2)
@@ -136,14 +139,15 @@ def assert_reads_as_uninterrupted(out: Path, before: dict, checkpoint: int) -> N
     assert policy.predict(np.zeros(8))[0].shape == (3,)
 
 
-@pytest.mark.parametrize("point, checkpoint", [
-    ("step:20", 0),                  # in the first rollout (timestep 40): back to the step-0 checkpoint
-    ("step:330", 512),               # mid-run (timestep 660), after the evaluation at 640
-    ("write:step_512.zip", 256),     # while writing a checkpoint: that checkpoint never existed
-], ids=["first-rollout", "mid-run", "checkpoint-write"])
-def test_a_killed_run_resumes_as_if_never_interrupted(tmp_path, capfd, point, checkpoint):
+@pytest.mark.parametrize("point, checkpoint, vec", [
+    ("step:20", 0, "dummy"),                  # in the first rollout (timestep 40): back to the step-0 checkpoint
+    ("step:330", 512, "dummy"),               # mid-run (timestep 660), after the evaluation at 640
+    ("write:step_512.zip", 256, "dummy"),     # while writing a checkpoint: that checkpoint never existed
+    ("step:330", 512, "batched"),             # mid-run, the batched env under one VecMonitor
+], ids=["first-rollout", "mid-run", "checkpoint-write", "mid-run-batched"])
+def test_a_killed_run_resumes_as_if_never_interrupted(tmp_path, capfd, point, checkpoint, vec):
     out = tmp_path / "run"
-    killed_run(out, point)
+    killed_run(out, point, vec)
     assert max(checkpoint_steps(out / "checkpoints")) == checkpoint
     before = snapshot(out)
     resume(out)
