@@ -169,7 +169,8 @@ def build_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict, monitor
         return monitor
     if vec not in VEC_ENV_CLASSES:
         raise ValueError(f"vec must be one of {sorted(VEC_ENV_CLASSES) + ['batched']}, got {vec!r}")
-    return make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs,
+    # "biped_envs:<id>" makes gym.make import biped_envs first, so the ID resolves in a subprocess worker too
+    return make_vec_env(f"biped_envs:{env_id}", n_envs=n_envs, seed=seed, env_kwargs=env_kwargs,
                         monitor_dir=None if monitor_dir is None else str(monitor_dir),
                         monitor_kwargs={"info_keywords": INFO_KEYWORDS, "override_existing": not append_monitor},
                         vec_env_cls=VEC_ENV_CLASSES[vec])

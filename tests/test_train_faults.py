@@ -36,7 +36,7 @@ EVALUATIONS = list(range(EVAL_FREQ, TOTAL + 1, EVAL_FREQ))
 DRIVER = """
 import os, signal, sys
 from pathlib import Path
-from stable_baselines3.common.vec_env import DummyVecEnv
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 from agents import runfolder
 from agents.vec_env import SB3VecEnvAdapter
 from agents.config import hyperparams_for
@@ -44,7 +44,7 @@ from agents.train import train
 out, point, total, vec = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
 kind, _, value = point.partition(":")
 if kind == "step":
-    venv_class = SB3VecEnvAdapter if vec == "batched" else DummyVecEnv
+    venv_class = {{"batched": SB3VecEnvAdapter, "subproc": SubprocVecEnv}}.get(vec, DummyVecEnv)
     step_wait, calls = venv_class.step_wait, [0]
     def counted(self):
         if self.num_envs == {n_envs}:
