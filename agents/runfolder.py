@@ -48,6 +48,7 @@ WEIGHTS_FORMAT = "biped_envs-weights-1"
 STATS_KEYS = ("obs_mean", "obs_var", "obs_count", "ret_mean", "ret_var", "ret_count", "clip_obs", "clip_reward",
               "gamma", "epsilon", "norm_obs", "norm_reward", "timesteps")
 CHECKPOINT = re.compile(r"step_(\d+)\.json")
+MONITOR_FILE = re.compile(r"(\d+|batched)\.monitor\.csv")
 # Files and folders a training writes (``--overwrite`` removes these and nothing else).
 RUN_ENTRIES = ("config.yml", "model.zip", "vecnormalize.npz", "best_model.zip", "best_vecnormalize.npz",
                "wallclock.csv", "checkpoints", "monitor", "eval", "tb")
@@ -95,9 +96,16 @@ def atomic_write_text(path: Path, text: str) -> None:
     atomic_write(path, text.encode())
 
 
+def inside(folder: Path, pattern: str) -> list[Path]:
+    """The files under ``folder`` matching ``pattern`` that really lie inside it (not through a symlink)."""
+    root = folder.resolve()
+    return sorted(path for path in folder.rglob(pattern)
+                  if path.is_file() and not path.is_symlink() and path.resolve().is_relative_to(root))
+
+
 def remove_temporaries(folder: Path) -> list[Path]:
     """Delete the ``*.tmp`` files a killed write left in the run folder; returns them."""
-    found = sorted(folder.rglob("*.tmp"))
+    found = inside(folder, "*.tmp")
     for path in found:
         path.unlink()
     return found
@@ -339,7 +347,8 @@ class Progress:
                        evaluations={key: list(raw["evaluations"][key]) for key in cls().evaluations},
                        wallclock=[[float(a), float(b)] for a, b in raw["wallclock"]])
         lengths = {len(v) for key, v in progress.evaluations.items() if key != "successes"}
-        if not isinstance(progress.timesteps, int) or progress.timesteps < 0 or len(lengths) > 1:
+        if not isinstance(progress.timesteps, int) or progress.timesteps < 0 or len(lengths) > 1 or not all(
+                MONITOR_FILE.fullmatch(name) for name in progress.monitor_clocks):
             raise ValueError("inconsistent record")
         return progress
 
@@ -444,7 +453,7 @@ def cut_tensorboard(folder: Path, max_step: int) -> None:
     from tensorboard.compat.proto import event_pb2
     from tensorboard.summary.writer.record_writer import RecordWriter
 
-    for path in sorted(folder.rglob("events.out.tfevents.*")):
+    for path in inside(folder, "events.out.tfevents.*"):
         buffer = io.BytesIO()
         writer = RecordWriter(buffer)
         for record in RawEventFileLoader(str(path)).Load():

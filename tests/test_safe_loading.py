@@ -131,3 +131,21 @@ def test_a_yaml_tag_that_would_run_code_is_refused(run, sentinel):
     (run / "config.yml").write_text(f'env_id: !!python/object/apply:os.system ["touch {sentinel}"]\n')
     with pytest.raises(RunFolderError, match="not valid YAML"):
         read_config(run)
+
+
+def test_a_checkpoint_record_cannot_name_a_file_outside_the_folder(run, tmp_path):
+    """The Monitor files a resume cuts back are named in the checkpoint record: only ``<n>.monitor.csv`` names."""
+    from agents.runfolder import Progress
+    from agents.train import train
+
+    victim = tmp_path / "victim.monitor.csv"
+    victim.write_text('#{"t_start": 0}\nr,l,t\n1.0,2,99.0\n')
+    checkpoints = run / "checkpoints"
+    checkpoints.mkdir()
+    shutil.copy(run / "model.zip", checkpoints / "step_501760.zip")
+    shutil.copy(run / "vecnormalize.npz", checkpoints / "step_501760_vecnormalize.npz")
+    record = Progress(timesteps=501760, monitor_clocks={"../../victim.monitor.csv": 0.0})
+    (checkpoints / "step_501760.json").write_text(record.to_json())
+    with pytest.raises(RunFolderError, match="step_501760.json is not a checkpoint record"):
+        train("biped_envs/CompassGaitWalk-v0", out=run, resume=True)
+    assert victim.read_text().endswith("1.0,2,99.0\n")

@@ -5,7 +5,6 @@ interrupted."""
 
 import errno
 import json
-import os
 import signal
 import subprocess
 import sys
