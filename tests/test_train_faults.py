@@ -222,15 +222,15 @@ def test_a_corrupt_newest_checkpoint_falls_back_to_the_previous_one(finished_run
     assert_reads_as_uninterrupted(out, before, 512)
 
 
-def test_a_truncated_monitor_row_is_dropped_on_resume(tmp_path):
-    out = tmp_path / "run"
-    killed_run(out, "step:330")
+def test_a_truncated_monitor_row_is_dropped_on_resume(finished_run, tmp_path):
+    out = copy_run(finished_run, tmp_path / "run")
+    (out / "model.zip").unlink()  # killed after its last checkpoint: the resume writes the final model
     monitor = out / "monitor" / "0.monitor.csv"
     monitor.write_text(monitor.read_text() + "12.5,4")  # a row cut off by the kill
     before = snapshot(out)
     resume(out)
     assert "12.5,4" not in monitor.read_text()
-    assert_reads_as_uninterrupted(out, before, 512)
+    assert_reads_as_uninterrupted(out, before, TOTAL)
 
 
 def test_a_resume_that_cannot_start_leaves_config_yml_as_it_was(finished_run, tmp_path):
