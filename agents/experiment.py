@@ -84,7 +84,7 @@ def run_experiment(timesteps: float, seeds: list[int], episodes: int, evaluate_o
                     print(f"{env_id} seed {seed}: kept agent already trained for {timesteps:.0f} steps", flush=True)
                     continue
                 run = train(env_id, timesteps=timesteps, seed=seed,
-                            out=Path("runs") / f"{env_id.split('/')[-1]}_ppo_seed{seed}")
+                            out=Path("runs") / f"{env_id.split('/')[-1]}_ppo_seed{seed}", overwrite=True)
                 keep_agent(run, agent_dir(env_id, seed))
                 print(f"{env_id} seed {seed}: trained in {training_seconds(agent_dir(env_id, seed)):.0f} s",
                       flush=True)
