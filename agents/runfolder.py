@@ -252,12 +252,16 @@ def read_weights(path: Path) -> Weights:
 
 
 def load_weights(model, weights: Weights, path: Path, with_optimizer: bool = True) -> None:
-    """Set ``model``'s parameters; every expected ``state_dict`` must be there with matching shapes."""
+    """Set ``model``'s parameters (the policy's alone, for acting, without ``with_optimizer``); every expected
+    ``state_dict`` must be there, with every tensor and matching shapes."""
     wanted = set(model._get_torch_save_params()[0]) if with_optimizer else {"policy"}
     if not wanted <= set(weights.params):
         raise RunFolderError(f"{path} lacks {sorted(wanted - set(weights.params))}")
     try:
-        model.set_parameters({name: weights.params[name] for name in wanted}, exact_match=with_optimizer)
+        if with_optimizer:
+            model.set_parameters({name: weights.params[name] for name in wanted}, exact_match=True)
+        else:
+            model.policy.load_state_dict(weights.params["policy"])
     except (RuntimeError, ValueError, KeyError) as error:
         raise RunFolderError(f"{path} does not fit the model of config.yml ({str(error)[:160]})") from None
     model.num_timesteps, model._n_updates = weights.num_timesteps, weights.n_updates

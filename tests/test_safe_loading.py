@@ -149,3 +149,11 @@ def test_a_checkpoint_record_cannot_name_a_file_outside_the_folder(run, tmp_path
     with pytest.raises(RunFolderError, match="step_501760.json is not a checkpoint record"):
         train("biped_envs/CompassGaitWalk-v0", out=run, resume=True)
     assert victim.read_text().endswith("1.0,2,99.0\n")
+
+
+def test_weights_that_do_not_fit_the_config_are_refused(run):
+    config = yaml.safe_load((run / "config.yml").read_text())
+    config["hyperparams"]["policy_kwargs"]["net_arch"] = [32, 32]
+    (run / "config.yml").write_text(yaml.safe_dump(config))
+    with pytest.raises(RunFolderError, match="does not fit the model of config.yml"):
+        load_ppo(run)
