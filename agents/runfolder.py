@@ -207,10 +207,13 @@ def make_model(config: dict, env, seeded: bool = True):
     config's seed, which also seeds the global generators, as a training must; off for loading a policy)."""
     hyperparams = config["hyperparams"]
     algo_kwargs = {key: value for key, value in hyperparams.items() if key not in RUN_KEYS}
-    with warnings.catch_warnings():  # e.g. a mini-batch that does not divide a one-env rollout when loading
-        warnings.simplefilter("ignore", UserWarning)
-        return ALGOS[config["algo"]](hyperparams.get("policy", "MlpPolicy"), env,
-                                     seed=config["seed"] if seeded else None, device="cpu", **algo_kwargs)
+    try:
+        with warnings.catch_warnings():  # e.g. a mini-batch that does not divide a one-env rollout when loading
+            warnings.simplefilter("ignore", UserWarning)
+            return ALGOS[config["algo"]](hyperparams.get("policy", "MlpPolicy"), env,
+                                         seed=config["seed"] if seeded else None, device="cpu", **algo_kwargs)
+    except (AssertionError, TypeError, ValueError) as error:
+        raise RunFolderError(f"{config['algo']} refuses the hyperparameters: {error}") from None
 
 
 # --- weights -------------------------------------------------------------------------------------------------

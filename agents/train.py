@@ -231,12 +231,18 @@ def train(env_id: str, algo: str = "ppo", timesteps: float | None = None, seed: 
         raise ValueError(f"algo must be one of {sorted(ALGOS)}, got {algo!r}")
     runfolder.check_env_id(env_id)
     hyperparams = runfolder.check_hyperparams(hyperparams or hyperparams_for(env_id, algo), algo)
+    if not isinstance(env_kwargs or {}, dict):
+        raise ValueError(f"env_kwargs must be a dict of env kwargs, got {env_kwargs!r}")
     env_kwargs = dict(env_kwargs or {})
+    seed = _check_count("seed", seed, minimum=0)
     n_envs = _check_count("n_envs", n_envs if n_envs is not None else hyperparams.get("n_envs", 1))
     total = _check_count("timesteps", float(timesteps if timesteps is not None else hyperparams["n_timesteps"]))
     if vec not in runfolder.VEC_MODES:
         raise ValueError(f"vec must be one of {list(runfolder.VEC_MODES)}, got {vec!r}")
-    gym.make(env_id, **env_kwargs).close()  # bad env kwargs fail here, before the folder is touched
+    try:  # bad env kwargs fail here, before the folder is touched
+        gym.make(env_id, **env_kwargs).close()
+    except TypeError as error:
+        raise ValueError(f"env_kwargs: {error}") from None
     out = Path(out) if out is not None else Path("runs") / f"{env_id.split('/')[-1]}_{algo}_seed{seed}"
     existing = [name for name in runfolder.RUN_ENTRIES if (out / name).exists()]
     if existing and not overwrite:
@@ -251,12 +257,19 @@ def train(env_id: str, algo: str = "ppo", timesteps: float | None = None, seed: 
         for name in existing:
             shutil.rmtree(out / name) if (out / name).is_dir() else (out / name).unlink()
         _say_removed(out)
-        venv, eval_env, model = _build(out, config, None, verbose, append_monitor=False)
+        try:
+            venv, eval_env, model = _build(out, config, None, verbose, append_monitor=False)
+        except BaseException:  # e.g. a hyperparameter PPO refuses: leave no half-made run behind
+            for name in runfolder.RUN_ENTRIES:
+                shutil.rmtree(out / name, ignore_errors=True) if (out / name).is_dir() else None
+            raise
         runfolder.atomic_write_text(out / "config.yml", yaml.safe_dump(config, sort_keys=False))
         callback = RunCallback(eval_env, out, Progress(), eval_freq, eval_episodes, checkpoint_freq, model)
-        _learn(out, model, callback, total, progress_bar, resume=False)
-        venv.close()
-        eval_env.close()
+        try:
+            _learn(out, model, callback, total, progress_bar, resume=False)
+        finally:
+            venv.close()
+            eval_env.close()
     return out
 
 
@@ -332,7 +345,9 @@ def _resume(out: Path, timesteps, progress_bar: bool, eval_freq: int, eval_episo
     venv, eval_env, model = _build(out, config, stats, verbose, append_monitor=True)
     runfolder.load_weights(model, weights, out / "checkpoints" / f"step_{progress.timesteps}.zip")
     callback = RunCallback(eval_env, out, progress, eval_freq, eval_episodes, checkpoint_freq, model)
-    _learn(out, model, callback, total, progress_bar, resume=True)
-    venv.close()
-    eval_env.close()
+    try:
+        _learn(out, model, callback, total, progress_bar, resume=True)
+    finally:
+        venv.close()
+        eval_env.close()
     return out

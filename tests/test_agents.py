@@ -109,3 +109,10 @@ def test_bad_training_arguments_raise_value_error(tmp_path):
         train(ENV, timesteps=10, n_envs=0, out=tmp_path / "b")
     with pytest.raises(ValueError, match="unknown env"):
         train("biped_envs/Nope-v0", timesteps=10, out=tmp_path / "c")
+    with pytest.raises(ValueError, match="env_kwargs: .*nope"):
+        train(ENV, timesteps=10, env_kwargs={"nope": 1}, out=tmp_path / "d")
+    with pytest.raises(ValueError, match="seed must be an integer >= 0"):
+        train(ENV, timesteps=10, seed="0", out=tmp_path / "e")
+    with pytest.raises(ValueError, match="n_steps"):  # refused by PPO itself, once the envs are built
+        train(ENV, timesteps=10, hyperparams={**tiny_hyperparams(), "n_steps": 0}, out=tmp_path / "f")
+    assert not [p.name for p in tmp_path.glob("*/*") if p.name != ".lock"]  # no half-made run folder
