@@ -98,13 +98,14 @@ class RunCallback(EvalCallback):
     def seconds(self) -> float:
         return self._seconds_before + time.time() - self._started
 
+    def evaluations(self) -> dict[str, list]:
+        return {"timesteps": self.evaluations_timesteps, "results": self.evaluations_results,
+                "ep_lengths": self.evaluations_length, "successes": self.evaluations_successes}
+
     def progress(self) -> Progress:
         return Progress(timesteps=int(self.model.num_timesteps), seconds=self.seconds(),
                         monitor_clocks={name: clock() for name, clock, _ in runfolder.monitors(self.training_env)},
-                        evaluations={"timesteps": self.evaluations_timesteps, "results": self.evaluations_results,
-                                     "ep_lengths": self.evaluations_length,
-                                     "successes": self.evaluations_successes},
-                        wallclock=self.wallclock)
+                        evaluations=self.evaluations(), wallclock=self.wallclock)
 
     def checkpoint(self) -> None:
         runfolder.save_checkpoint(self.model, self.out / "checkpoints", self.progress())
@@ -137,7 +138,7 @@ class RunCallback(EvalCallback):
         if self._is_success_buffer:
             self.evaluations_successes.append([bool(s) for s in self._is_success_buffer])
             self.logger.record("eval/success_rate", float(np.mean(self._is_success_buffer)))
-        runfolder.write_evaluations(self.out / "eval" / "evaluations.npz", self.progress().evaluations)
+        runfolder.write_evaluations(self.out / "eval" / "evaluations.npz", self.evaluations())
         mean_reward = float(np.mean(rewards))
         self.last_mean_reward = mean_reward
         self.logger.record("eval/mean_reward", mean_reward)
