@@ -4,20 +4,22 @@
     python train.py --env biped_envs/CompassGaitWalk-v0 --algo ppo --timesteps 1e6 --seed 0
     python train.py --env biped_envs/CompassGaitRecover-v0 --env-kwargs '{"push_force_range": [40, 40]}'
     python train.py --out runs/my_run --resume                 # continue an interrupted run
+    python train.py sweep sweeps/results.yml [--backend local|ray] [--address ADDR] [--max-concurrent N]
 
 Hyperparameters come from agents/hyperparams/<algo>.yml; runs go to runs/<env>_<algo>_seed<seed>/ unless --out.
-Evaluate and compare with ``python -m agents.evaluate`` (see its --help).
+Evaluate and compare with ``python -m agents.evaluate`` (see its --help); sweeps: ``python train.py sweep --help``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 
-from agents.evaluate import evaluate
-from agents.train import train
+# agents.* are imported in the functions: the sweep's spawned workers import this module as their __main__, and
+# must set their thread counts before torch and numba load.
 
 DEMO_ENV = "biped_envs/CompassGaitWalk-v0"
 DEMO_TIMESTEPS = 100_000
@@ -26,6 +28,9 @@ DEMO_OUT = Path("runs/demo")
 
 def demo() -> None:
     """The embedded default: train PPO briefly on level-ground walking, then compare it with the thesis' rules."""
+    from agents.evaluate import evaluate
+    from agents.train import train
+
     started = time.time()
     print(f"Training PPO on {DEMO_ENV} for {DEMO_TIMESTEPS} timesteps (a short demo; see docs/results.md for "
           "the full experiment)...")
@@ -40,6 +45,13 @@ def demo() -> None:
 
 
 def main() -> None:
+    if sys.argv[1:2] == ["sweep"]:
+        from agents.sweep import main as sweep
+
+        sweep(sys.argv[2:])
+        return
+    from agents.train import train
+
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--env", help="env ID (omit every argument for the demo)")
     parser.add_argument("--algo", default="ppo")
