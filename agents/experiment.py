@@ -1,12 +1,17 @@
-"""The rules-vs-PPO experiment: train PPO on each task with several seeds, evaluate against the rules, report.
+"""The rules-vs-PPO experiment of docs/results/: the sweep ``sweeps/results.yml``, then a report of its finished
+trials.
 
-    python -m agents.experiment --timesteps 5e5 --seeds 0 1 2                  # train + evaluate + docs/results.md
-    python -m agents.experiment --evaluate-only                                # re-evaluate the committed agents
+    python train.py sweep sweeps/results.yml                         # train and evaluate every trial, then report
+    python -m agents.experiment sweeps/results.yml                   # the report alone, from the finished trials
+    python -m agents.experiment sweeps/results.yml --kept            # the report from the committed agents
+    python -m agents.experiment sweeps/results.yml --summarise-only  # only rewrite docs/results/README.md
 
-Trained policies are kept as the RL Zoo's trained-agents collection does: ``trained_agents/ppo/<env>_seed<k>/``
-holds ``model.zip``, ``vecnormalize.pkl``, ``config.yml`` and the training logs the report reads
-(``eval/evaluations.npz``, ``wallclock.csv``), so ``python -m agents.evaluate`` reproduces every number without
-retraining. Training runs themselves go to ``runs/`` (not committed).
+The sweep file's ``report`` section: ``out`` (the report's folder), ``episodes`` (per policy and training seed),
+``push_forces`` (the success-against-push curve of the Recover tasks) and ``keep`` (a folder). With ``keep``, each
+finished learner is copied as the RL Zoo's trained-agents collection does, to ``<keep>/<algo>/<env>_seed<k>/``
+(``model.zip``, ``vecnormalize.pkl``, ``config.yml`` and the training logs the report reads:
+``eval/evaluations.npz``, ``wallclock.csv``), and the report evaluates the copies, so that
+``python -m agents.evaluate`` reproduces every number without retraining.
 """
 
 from __future__ import annotations
@@ -19,28 +24,23 @@ import sys
 import time
 from pathlib import Path
 
-import gymnasium as gym
-import yaml
-
-import biped_envs  # noqa: F401
 from agents.evaluate import evaluate
-from agents.train import train
+from agents.sweep import Sweep, check_keys, load_sweep, read_results
 
-TASKS = {
-    "biped_envs/CompassGaitWalk-v0": ["rule:thesis", "rule:virtual_gravity"],
-    "biped_envs/CompassGaitStart-v0": ["rule:thesis", "rule:ankle_push_off"],
-    "biped_envs/CompassGaitRecover-v0": ["rule:thesis", "rule:virtual_gravity"],
-    "biped_envs/FootedWalkerWalk-v0": ["rule:thesis", "rule:virtual_gravity"],
-    "biped_envs/FootedWalkerStart-v0": ["rule:thesis", "rule:ankle_push_off"],
-    "biped_envs/FootedWalkerRecover-v0": ["rule:thesis", "rule:virtual_gravity"],
-}
-PUSH_FORCES = [0.0, 20.0, 40.0, 60.0, 80.0, 100.0]
-AGENTS_DIR = Path("trained_agents/ppo")
+REPORT_KEYS = ("out", "episodes", "push_forces", "keep")
 KEPT_FILES = ("model.zip", "vecnormalize.pkl", "config.yml", "wallclock.csv", "eval/evaluations.npz")
 
 
-def agent_dir(env_id: str, seed: int) -> Path:
-    return AGENTS_DIR / f"{env_id.split('/')[-1]}_seed{seed}"
+def report_folder(sweep: Sweep) -> Path:
+    return Path((sweep.report or {}).get("out", sweep.out / "report"))
+
+
+def task_name(env_id: str) -> str:
+    return env_id.split("/")[-1].removesuffix("-v0")
+
+
+def kept_dir(keep: Path | str, algo: str, env_id: str, seed: int) -> Path:
+    return Path(keep) / algo / f"{env_id.split('/')[-1]}_seed{seed}"
 
 
 def keep_agent(run: Path, target: Path) -> None:
@@ -49,55 +49,66 @@ def keep_agent(run: Path, target: Path) -> None:
         shutil.copy2(run / name, target / name)
 
 
-def trained(folder: Path, timesteps: float) -> bool:
-    """A kept agent trained for ``timesteps`` (so an interrupted experiment can be rerun without retraining)."""
-    config = folder / "config.yml"
-    return (folder / "model.zip").exists() and config.exists() and \
-        yaml.safe_load(config.read_text())["timesteps"] == int(timesteps)
-
-
 def training_seconds(folder: Path) -> float:
-    """Training wall time of a kept agent: the last row of its wallclock.csv (NaN if the agent is gone, e.g. deleted
-    to be retrained)."""
+    """Training wall time of a run: the last row of its wallclock.csv (NaN if the run is gone)."""
     if not (folder / "wallclock.csv").exists():
         return float("nan")
     rows = (folder / "wallclock.csv").read_text().strip().splitlines()
     return float(rows[-1].split(",")[1]) if len(rows) > 1 else float("nan")
 
 
-def run_experiment(timesteps: float, seeds: list[int], episodes: int, evaluate_only: bool, out: Path,
-                   tasks: list[str]) -> None:
-    timings: dict[str, dict] = {}
-    timing_file = out / "timings.json"
-    if timing_file.exists():
-        timings = json.loads(timing_file.read_text())
-    # The commands that made the results, in order; running one again supersedes its earlier run.
-    command = "python -m agents.experiment " + " ".join(sys.argv[1:])
-    timings["commands"] = [c for c in timings.get("commands", []) if c != command] + [command]
-    for env_id in tasks:
-        if env_id not in gym.registry:
-            print(f"skip {env_id}: not registered")
+def task_policies(sweep: Sweep, env_id: str, finished: set[str], kept: bool) -> list[str]:
+    """The policies of one task for agents.evaluate: its rules, and per learner configuration (algo, budget,
+    hyperparameters) the run folders of its seeds: the finished trials (copied to ``keep`` first, if set), or with
+    ``kept`` the copies already there."""
+    keep = (sweep.report or {}).get("keep")
+    trials = [t for t in sweep.trials if t.env_id == env_id]
+    rules = [t.controller for t in trials if t.is_rule]
+    configs: dict[tuple, list[str]] = {}
+    for trial in trials:
+        if trial.is_rule:
             continue
-        if not evaluate_only:
-            for seed in seeds:
-                if trained(agent_dir(env_id, seed), timesteps):
-                    print(f"{env_id} seed {seed}: kept agent already trained for {timesteps:.0f} steps", flush=True)
-                    continue
-                run = train(env_id, timesteps=timesteps, seed=seed,
-                            out=Path("runs") / f"{env_id.split('/')[-1]}_ppo_seed{seed}")
-                keep_agent(run, agent_dir(env_id, seed))
-                print(f"{env_id} seed {seed}: trained in {training_seconds(agent_dir(env_id, seed)):.0f} s",
-                      flush=True)
-        kept = [seed for seed in seeds if agent_dir(env_id, seed).exists()]
-        agents = ",".join(str(agent_dir(env_id, seed)) for seed in kept)
-        policies = TASKS[env_id] + ([f"ppo:{agents}"] if agents else [])
+        run = kept_dir(keep, trial.controller, env_id, trial.seed) if keep else sweep.folder(trial)
+        if not kept and trial.id in finished and keep:
+            keep_agent(sweep.folder(trial), run)
+        if (kept and (run / "model.zip").exists()) or (not kept and trial.id in finished):
+            key = (trial.controller, trial.budget, json.dumps(trial.hyperparams, sort_keys=True))
+            configs.setdefault(key, []).append(str(run))
+    return rules + [f"{algo}:{','.join(runs)}" for (algo, _, _), runs in configs.items()]
+
+
+def build_report(sweep: Sweep, command: str, kept: bool = False) -> Path:
+    """Evaluate every task of the sweep with agents.evaluate into ``report.out``; write the summary there."""
+    report = sweep.report or {}
+    check_keys(report, REPORT_KEYS, "report")
+    learners = [(t.controller, t.env_id, t.seed) for t in sweep.trials if not t.is_rule]
+    if "keep" in report and len(set(learners)) < len(learners):
+        raise ValueError("report.keep: the kept agents' layout holds one configuration per algo, env and seed; "
+                         "this sweep has several (budgets or a grid)")
+    if kept and "keep" not in report:
+        raise ValueError("kept: the sweep file's report has no keep folder")
+    out = report_folder(sweep)
+    out.mkdir(parents=True, exist_ok=True)
+    finished = {row["trial"] for row in read_results(sweep) if row["status"] == "ok"}
+    timing_file = out / "timings.json"
+    timings = json.loads(timing_file.read_text()) if timing_file.exists() else {}
+    # The commands that made the results, in order; running one again supersedes its earlier run.
+    timings["commands"] = [c for c in timings.get("commands", []) if c != command] + [command]
+    for env_id in sweep.env_ids:
+        env_kwargs = {json.dumps(t.env_kwargs, sort_keys=True) for t in sweep.trials if t.env_id == env_id}
+        if len(env_kwargs) > 1:
+            raise ValueError(f"report: the trials of {env_id} have different env_kwargs {sorted(env_kwargs)}; a "
+                             "report compares controllers on one env")
         started = time.time()
-        evaluate(env_id, policies, episodes=episodes, out=out / env_id.split("/")[-1].removesuffix("-v0"),
-                 push_forces=PUSH_FORCES if "Recover" in env_id else None)
+        evaluate(env_id, task_policies(sweep, env_id, finished, kept), episodes=int(report.get("episodes", 50)),
+                 out=out / task_name(env_id), env_kwargs=json.loads(env_kwargs.pop()),
+                 push_forces=report.get("push_forces") if "Recover" in env_id else None)
         timings.setdefault(env_id, {})["evaluate"] = time.time() - started
         print(f"{env_id}: evaluated in {time.time() - started:.0f} s", flush=True)
-        out.mkdir(parents=True, exist_ok=True)
         timing_file.write_text(json.dumps(timings, indent=1))
+    path = write_summary(out, command, sweep.env_ids)
+    print(f"wrote {path}")
+    return path
 
 
 def _read_csv(path: Path) -> list[dict]:
@@ -107,7 +118,7 @@ def _read_csv(path: Path) -> list[dict]:
         return list(csv.DictReader(handle))
 
 
-def write_summary(out: Path, command: str) -> Path:
+def write_summary(out: Path, command: str, env_ids: list[str]) -> Path:
     """docs/results/README.md: one row per task from the per-task reports, with the training wall times."""
     timings = json.loads((out / "timings.json").read_text()) if (out / "timings.json").exists() else {}
     commands = timings.get("commands", [command])
@@ -117,10 +128,10 @@ def write_summary(out: Path, command: str) -> Path:
              "| task | policy | success | PPO IQM (seeds) | speed (m/s) | COT | falls |",
              "| --- | --- | --- | --- | --- | --- | --- |"]
     reach_lines = []
-    for env_id in TASKS:
+    for env_id in env_ids:
         if env_id not in timings:
             continue
-        folder = out / env_id.split("/")[-1].removesuffix("-v0")
+        folder = out / task_name(env_id)
         for row in _read_csv(folder / "summary.csv"):
             success = f"{float(row['success']):.2f} [{float(row['success_low']):.2f}, {float(row['success_high']):.2f}]"
             iqm = "–" if row["iqm"] in ("", "nan") else \
@@ -133,11 +144,12 @@ def write_summary(out: Path, command: str) -> Path:
                      "not reached" if row["timesteps"] in ("", "nan") else f"{float(row['timesteps']):.0f}")
             wall = "–" if row["seconds"] in ("", "nan") else f"{float(row['seconds']):.0f}"
             total = training_seconds(Path(row["run_path"]))
-            reach_lines.append(f"| {folder.name} | {Path(row['run_path']).name} | {float(row['target']):.2f} | {steps} | {wall} | "
-                               f"{float(row['budget_timesteps']):.0f} | {total:.0f} |")
+            reach_lines.append(f"| {folder.name} | {Path(row['run_path']).name} | {float(row['target']):.2f} | "
+                               f"{steps} | {wall} | {float(row['budget_timesteps']):.0f} | {total:.0f} |")
     if reach_lines:
         lines += ["", "## How long PPO takes to reach the best rule's success rate", "",
-                  "Timesteps and training wall time (this machine, 2 cores shared with the evaluation) at the first "
+                  "Timesteps and training wall time (on the machine that trained it, shared with the trials beside it) "
+                  "at the first "
                   "periodic evaluation (10 episodes) whose success rate reached the best rule's; the budget is the "
                   "run's length.", "",
                   "| task | agent | rule success | timesteps | wall (s) | budget (timesteps) | run wall time (s) |",
@@ -147,25 +159,18 @@ def write_summary(out: Path, command: str) -> Path:
     return path
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--timesteps", type=float, default=5e5, help="PPO budget per run")
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    parser.add_argument("--episodes", type=int, default=50, help="evaluation episodes per policy and seed")
-    parser.add_argument("--evaluate-only", action="store_true", help="use the agents in trained_agents/")
-    parser.add_argument("--tasks", nargs="+", default=list(TASKS))
-    parser.add_argument("--out", type=Path, default=Path("docs/results"))
-    parser.add_argument("--summarise-only", action="store_true", help="only rewrite docs/results/README.md")
-    args = parser.parse_args()
-    command = "python -m agents.experiment " + " ".join(sys.argv[1:])
+    parser.add_argument("sweep", type=Path, nargs="?", default=Path("sweeps/results.yml"), help="the sweep file")
+    parser.add_argument("--kept", action="store_true", help="evaluate the agents in the report's keep folder")
+    parser.add_argument("--summarise-only", action="store_true", help="only rewrite the summary README.md")
+    args = parser.parse_args(argv)
+    sweep = load_sweep(args.sweep)
+    command = "python -m agents.experiment " + " ".join(sys.argv[1:] if argv is None else argv)
     if args.summarise_only:
-        print(f"wrote {write_summary(args.out, command)}")
+        print(f"wrote {write_summary(report_folder(sweep), command, sweep.env_ids)}")
         return
-    unknown = [t for t in args.tasks if t not in TASKS]
-    if unknown:
-        parser.error(f"unknown tasks {unknown}; choose from {list(TASKS)}")
-    run_experiment(args.timesteps, args.seeds, args.episodes, args.evaluate_only, args.out, args.tasks)
-    print(f"wrote {write_summary(args.out, command)}")
+    build_report(sweep, command.strip(), args.kept)
 
 
 if __name__ == "__main__":

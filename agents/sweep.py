@@ -96,6 +96,10 @@ class Sweep:
     def folder(self, trial: Trial) -> Path:
         return self.out / "trials" / trial.id
 
+    @property
+    def env_ids(self) -> list[str]:
+        return list(dict.fromkeys(t.env_id for t in self.trials))
+
 
 def _as_list(value, name: str) -> list:
     if not isinstance(value, list) or not value:
@@ -109,7 +113,7 @@ def _mapping(value, where: str) -> dict:
     return value
 
 
-def _check_keys(mapping, allowed, where: str) -> None:
+def check_keys(mapping, allowed, where: str) -> None:
     unknown = sorted(set(_mapping(mapping, where)) - set(allowed))
     if unknown:
         raise ValueError(f"{where}: unknown keys {unknown}; allowed {list(allowed)}")
@@ -189,19 +193,19 @@ def load_sweep(path: Path | str) -> Sweep:
     """Read and check a sweep file (ValueError naming the offending key)."""
     path = Path(path)
     spec = yaml.safe_load(path.read_text()) or {}
-    _check_keys(spec, SWEEP_KEYS, str(path))
+    check_keys(spec, SWEEP_KEYS, str(path))
     defaults = {key: spec[key] for key in GROUP_KEYS if key in spec}
     groups = _as_list(spec["groups"], "groups") if "groups" in spec else [{}]
     trials = []
     for index, group in enumerate(groups):
-        _check_keys(group, GROUP_KEYS, f"groups[{index}]")
+        check_keys(group, GROUP_KEYS, f"groups[{index}]")
         trials += expand({**defaults, **group}, f"groups[{index}]" if "groups" in spec else str(path))
     ids = [t.id for t in trials]
     repeated = sorted({i for i in ids if ids.count(i) > 1})
     if repeated:
         raise ValueError(f"groups: trials {repeated} appear more than once")
     train_kwargs = spec.get("train") or {}
-    _check_keys(train_kwargs, TRAIN_KEYS, "train")
+    check_keys(train_kwargs, TRAIN_KEYS, "train")
     report = _mapping(spec["report"], "report") if "report" in spec else None
     return Sweep(path=path, out=Path(spec.get("out", Path("runs/sweeps") / path.stem)).resolve(), trials=trials,
                  episodes=_count(spec.get("episodes", 50), "episodes", 1),
@@ -286,7 +290,8 @@ def run_trial(trial: Trial, folder: Path, episodes: int, first_seed: int, train_
         spec = parse_policy(f"{trial.controller}:{run}")
     successes, returns = evaluate_episodes(trial.env_id, spec.build, range(first_seed, first_seed + episodes),
                                            trial.env_kwargs)
-    result = {**trial.describe(), "timesteps": None if trial.is_rule else checkpoint_steps(folder), "resumed_from": resumed_from,
+    result = {**trial.describe(), "timesteps": None if trial.is_rule else checkpoint_steps(folder),
+              "resumed_from": resumed_from,
               "episodes": episodes, "success": sum(successes) / episodes, "return": sum(returns) / episodes,
               "train_s": _training_seconds(folder), "wall_s": round(time.time() - started, 3), "status": "ok",
               "attempts": attempt, "error": previous_error, "host": socket.gethostname(), "run": str(folder)}
