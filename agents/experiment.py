@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 
 from agents.evaluate import evaluate
-from agents.sweep import Sweep, check_keys, load_sweep, read_results
+from agents.sweep import Sweep, check_keys, load_sweep, read_results, training_seconds
 
 REPORT_KEYS = ("out", "episodes", "push_forces", "keep")
 KEPT_FILES = ("model.zip", "vecnormalize.pkl", "config.yml", "wallclock.csv", "eval/evaluations.npz")
@@ -49,14 +49,6 @@ def keep_agent(run: Path, target: Path) -> None:
         shutil.copy2(run / name, target / name)
 
 
-def training_seconds(folder: Path) -> float:
-    """Training wall time of a run: the last row of its wallclock.csv (NaN if the run is gone)."""
-    if not (folder / "wallclock.csv").exists():
-        return float("nan")
-    rows = (folder / "wallclock.csv").read_text().strip().splitlines()
-    return float(rows[-1].split(",")[1]) if len(rows) > 1 else float("nan")
-
-
 def task_policies(sweep: Sweep, env_id: str, finished: set[str], kept: bool) -> list[str]:
     """The policies of one task for agents.evaluate: its rules, and per learner configuration (algo, budget,
     hyperparameters) the run folders of its seeds: the finished trials (copied to ``keep`` first, if set), or with
@@ -69,11 +61,15 @@ def task_policies(sweep: Sweep, env_id: str, finished: set[str], kept: bool) -> 
         if trial.is_rule:
             continue
         run = kept_dir(keep, trial.controller, env_id, trial.seed) if keep else sweep.folder(trial)
-        if not kept and trial.id in finished and keep:
+        if kept:
+            if not (run / "model.zip").exists():
+                continue
+        elif trial.id not in finished:
+            continue
+        elif keep:
             keep_agent(sweep.folder(trial), run)
-        if (kept and (run / "model.zip").exists()) or (not kept and trial.id in finished):
-            key = (trial.controller, trial.budget, json.dumps(trial.hyperparams, sort_keys=True))
-            configs.setdefault(key, []).append(str(run))
+        key = (trial.controller, trial.budget, json.dumps(trial.hyperparams, sort_keys=True))
+        configs.setdefault(key, []).append(str(run))
     return rules + [f"{algo}:{','.join(runs)}" for (algo, _, _), runs in configs.items()]
 
 
@@ -144,8 +140,9 @@ def write_summary(out: Path, command: str, env_ids: list[str]) -> Path:
                      "not reached" if row["timesteps"] in ("", "nan") else f"{float(row['timesteps']):.0f}")
             wall = "–" if row["seconds"] in ("", "nan") else f"{float(row['seconds']):.0f}"
             total = training_seconds(Path(row["run_path"]))
+            total = "–" if total is None else f"{total:.0f}"
             reach_lines.append(f"| {folder.name} | {Path(row['run_path']).name} | {float(row['target']):.2f} | "
-                               f"{steps} | {wall} | {float(row['budget_timesteps']):.0f} | {total:.0f} |")
+                               f"{steps} | {wall} | {float(row['budget_timesteps']):.0f} | {total} |")
     if reach_lines:
         lines += ["", "## How long PPO takes to reach the best rule's success rate", "",
                   "Timesteps and training wall time (on the machine that trained it, shared with the trials beside it) "
@@ -166,11 +163,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--summarise-only", action="store_true", help="only rewrite the summary README.md")
     args = parser.parse_args(argv)
     sweep = load_sweep(args.sweep)
-    command = "python -m agents.experiment " + " ".join(sys.argv[1:] if argv is None else argv)
+    command = " ".join(["python -m agents.experiment", *(sys.argv[1:] if argv is None else argv)])
     if args.summarise_only:
         print(f"wrote {write_summary(report_folder(sweep), command, sweep.env_ids)}")
         return
-    build_report(sweep, command.strip(), args.kept)
+    build_report(sweep, command, args.kept)
 
 
 if __name__ == "__main__":

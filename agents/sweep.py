@@ -8,7 +8,7 @@
 A sweep file (every key but ``envs`` and ``controllers`` optional; ``groups`` lists products that inherit the
 top-level keys, so that different envs get different rules or budgets):
 
-    out: runs/sweeps/tiny            # the sweep folder (default runs/sweeps/<file stem>)
+    out: runs/sweeps/tiny            # the sweep folder, from the current directory (default runs/sweeps/<stem>)
     envs: [biped_envs/CompassGaitWalk-v0]
     controllers: [rule:thesis, ppo]  # rule:<name> of rule_baselines, or any algo agents.train.train accepts
     seeds: [0, 1]                    # training seeds of the learners
@@ -231,7 +231,8 @@ def checkpoint_steps(folder: Path) -> int:
         return 0
 
 
-def _training_seconds(folder: Path) -> float | None:
+def training_seconds(folder: Path) -> float | None:
+    """Training wall time of a run: the last row of its wallclock.csv (None without one)."""
     path = folder / "wallclock.csv"
     rows = path.read_text().strip().splitlines()[1:] if path.exists() else []
     return float(rows[-1].split(",")[1]) if rows else None
@@ -293,7 +294,7 @@ def run_trial(trial: Trial, folder: Path, episodes: int, first_seed: int, train_
     result = {**trial.describe(), "timesteps": None if trial.is_rule else checkpoint_steps(folder),
               "resumed_from": resumed_from,
               "episodes": episodes, "success": sum(successes) / episodes, "return": sum(returns) / episodes,
-              "train_s": _training_seconds(folder), "wall_s": round(time.time() - started, 3), "status": "ok",
+              "train_s": training_seconds(folder), "wall_s": round(time.time() - started, 3), "status": "ok",
               "attempts": attempt, "error": previous_error, "host": socket.gethostname(), "run": str(folder)}
     _write_json(folder / "result.json", result)
     (folder / "failure.json").unlink(missing_ok=True)
@@ -406,12 +407,13 @@ def _progress(sweep: Sweep, trial: Trial) -> str | None:
     import numpy as np
 
     folder = sweep.folder(trial)
-    steps = 0
-    if (folder / "wallclock.csv").exists():
+    try:  # the files grow while the trial runs: a read may catch a line half-written
         rows = (folder / "wallclock.csv").read_text().strip().splitlines()[1:]
         steps = int(rows[-1].split(",")[0]) if rows else 0
+    except (OSError, ValueError):
+        steps = 0
     line = f"{steps}/{trial.budget} steps"
-    try:  # EvalCallback rewrites the file in place: a read may catch it half-written
+    try:  # EvalCallback rewrites this one in place
         with np.load(folder / "eval" / "evaluations.npz") as data:
             line += f", eval success {data['successes'][-1].mean():.2f} at {data['timesteps'][-1]}"
     except Exception:
@@ -469,7 +471,7 @@ def run_sweep(sweep: Sweep, backend: str = "local", address: str | None = None, 
         runner.close()
     rows = read_results(sweep)
     failed = [r["trial"] for r in rows if r["status"] != "ok"]
-    log(f"results: {sweep.out / 'results.csv'}" + (f"; failed: {failed}" if failed else ""))
+    log(f"results: {sweep.out / 'results.csv'}" + (f"; failed (no report): {failed}" if failed else ""))
     if report and sweep.report is not None and not failed:
         from agents.experiment import build_report
 
