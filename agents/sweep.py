@@ -41,6 +41,7 @@ import os
 import shutil
 import socket
 import sys
+import threading
 import time
 from collections import deque
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor
@@ -303,6 +304,18 @@ def run_trial(trial: Trial, folder: Path, episodes: int, first_seed: int, train_
 
 # ---- the backends: where trials run ----
 
+def _exit_with_driver(driver: int) -> None:
+    """Pool initializer: end this worker when the driver dies, so that a killed sweep leaves no trial running that
+    its next run would start again in the same folder."""
+
+    def watch() -> None:
+        while os.getppid() == driver:
+            time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()
+
+
 class LocalBackend:
     """A process per trial (spawned: no state inherited from the driver), each in its own single-worker pool, so
     that a worker that dies breaks only its own trial."""
@@ -313,7 +326,8 @@ class LocalBackend:
         self._pools: dict = {}
 
     def submit(self, *args):
-        pool = ProcessPoolExecutor(1, mp_context=self._context)
+        pool = ProcessPoolExecutor(1, mp_context=self._context, initializer=_exit_with_driver,
+                                   initargs=(os.getpid(),))
         future = pool.submit(run_trial, *args)
         self._pools[future] = pool
         return future

@@ -4,14 +4,15 @@ import csv
 import json
 import os
 import signal
-import threading
+import subprocess
+import sys
 import time
 from pathlib import Path
 
 import pytest
 import yaml
 
-from agents.sweep import load_sweep, read_results, run_sweep, trial_id
+from agents.sweep import checkpoint_steps, load_sweep, run_sweep, trial_id
 
 ENV = "biped_envs/CompassGaitWalk-v0"  # the analytic walker: a few thousand PPO steps take seconds
 TINY = {"envs": [ENV], "controllers": ["rule:thesis", "ppo"], "seeds": [0, 1], "budgets": [2048],
@@ -98,36 +99,6 @@ def test_ray_backend_gives_the_local_results(local_run, tmp_path):
     assert all(Path(r["run"]).is_relative_to(sweep.out) for r in rows)
 
 
-def test_a_killed_trial_is_retried_from_its_checkpoint(tmp_path):
-    # 4 envs x 256 steps: rollouts of 1024 steps, a checkpoint after each, no evaluation during training
-    sweep = load_sweep(write_sweep(tmp_path, envs=[ENV], controllers=["ppo"], seeds=[0], budgets=[3072], episodes=1,
-                                   train={"n_envs": 4, "eval_freq": 10_000, "checkpoint_freq": 1024}))
-    folder = sweep.folder(sweep.trials[0])
-    killed = []
-
-    def kill_after_first_checkpoint():
-        deadline = time.time() + 120
-        while time.time() < deadline:
-            if (folder / "checkpoints" / "latest.json").exists():
-                pid = json.loads((folder / "attempt.json").read_text())["pid"]
-                os.kill(pid, signal.SIGKILL)
-                killed.append(pid)
-                return
-            time.sleep(0.02)
-
-    killer = threading.Thread(target=kill_after_first_checkpoint)
-    killer.start()
-    lines = []
-    [row] = run_sweep(sweep, "local", poll=0.5, log=lines.append)
-    killer.join()
-    assert killed
-    assert row["status"] == "ok" and row["attempts"] == 2
-    assert "BrokenProcessPool" in row["error"]
-    assert [line for line in lines if line.startswith("FAILED")]
-    assert 1024 <= row["resumed_from"] < 3072 and row["timesteps"] == 3072
-    assert read_results(sweep) == [row]
-
-
 def test_the_report_takes_each_task_s_rules_and_finished_learners_kept_as_trained_agents(local_run, tmp_path):
     from agents.experiment import KEPT_FILES, task_policies
 
@@ -138,3 +109,52 @@ def test_the_report_takes_each_task_s_rules_and_finished_learners_kept_as_traine
     assert task_policies(sweep, ENV, finished, kept=False) == ["rule:thesis", f"ppo:{kept}"]
     assert all((kept / name).exists() for name in KEPT_FILES)
     assert task_policies(sweep, ENV, set(), kept=True) == ["rule:thesis", f"ppo:{kept}"]
+
+
+def alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except FileNotFoundError:
+        return False
+    return state != "Z"  # a zombie has exited
+
+
+def wait_for(condition, driver, log: Path, seconds: float = 120) -> None:
+    deadline = time.time() + seconds
+    while not condition():
+        assert driver.poll() is None and time.time() < deadline, log.read_text()
+        time.sleep(0.02)
+
+
+def test_a_killed_trial_is_retried_and_a_killed_sweep_resumes_without_redoing_finished_trials(tmp_path):
+    # 4 envs x 256 steps: rollouts of 1024 steps, a checkpoint after each, no evaluation during training
+    path = write_sweep(tmp_path, envs=[ENV], controllers=["rule:thesis", "ppo"], seeds=[0], budgets=[3072],
+                       episodes=1, train={"n_envs": 4, "eval_freq": 10_000, "checkpoint_freq": 1024})
+    sweep = load_sweep(path)
+    rule, learner = (sweep.folder(t) for t in sweep.trials)
+    root, log = Path(__file__).resolve().parent.parent, tmp_path / "driver.log"
+    with open(log, "w") as handle:
+        driver = subprocess.Popen([sys.executable, "train.py", "sweep", str(path)], cwd=root, stdout=handle,
+                                  stderr=subprocess.STDOUT)
+    attempt = lambda: json.loads((learner / "attempt.json").read_text())  # noqa: E731
+    wait_for(lambda: checkpoint_steps(learner) >= 1024, driver, log)
+    os.kill(attempt()["pid"], signal.SIGKILL)  # the trial's worker dies: the driver retries it
+    wait_for(lambda: attempt()["attempt"] == 2 and checkpoint_steps(learner) >= 2048 and
+             (rule / "result.json").exists(), driver, log)
+    assert "FAILED CompassGaitWalk-v0_ppo_seed0_t3072 (attempt 1): BrokenProcessPool" in log.read_text()
+    worker = attempt()["pid"]
+    driver.kill()  # now the whole sweep dies: its worker must stop too
+    driver.wait()
+    deadline = time.time() + 30
+    while alive(worker):
+        assert time.time() < deadline, "the trial's worker outlived its driver"
+        time.sleep(0.1)
+    assert not (learner / "result.json").exists()
+    stamp = os.stat(rule / "result.json").st_mtime_ns
+    lines = []
+    rule_row, learner_row = run_sweep(sweep, "local", poll=0.5, log=lines.append)
+    assert [line for line in lines if line.startswith("start")] == [f"start {sweep.trials[1].id}"]
+    assert os.stat(rule / "result.json").st_mtime_ns == stamp
+    assert learner_row["status"] == "ok" and 2048 <= learner_row["resumed_from"] < 3072
+    # its budget, or up to a rollout past it where a resume's checkpoint lay inside a rollout
+    assert 3072 <= learner_row["timesteps"] < 3072 + 1024
