@@ -38,6 +38,7 @@ import itertools
 import json
 import multiprocessing
 import os
+import re
 import shutil
 import socket
 import sys
@@ -224,12 +225,10 @@ def _write_json(path: Path, data: dict) -> None:
 
 
 def checkpoint_steps(folder: Path) -> int:
-    """Timesteps of the run's latest checkpoint (train.py's ``checkpoints/latest.json``); 0 without one."""
-    latest = folder / "checkpoints" / "latest.json"
-    try:
-        return int(json.loads(latest.read_text())["timesteps"])
-    except (OSError, ValueError, KeyError):
-        return 0
+    """Timesteps of the run's newest checkpoint (train.py's ``checkpoints/step_<N>.zip``); 0 without one."""
+    steps = [int(match[1]) for path in (folder / "checkpoints").glob("step_*.zip")
+             if (match := re.fullmatch(r"step_(\d+)\.zip", path.name))]
+    return max(steps, default=0)
 
 
 def training_seconds(folder: Path) -> float | None:
@@ -264,7 +263,7 @@ def evaluate_episodes(env_id: str, policy_for, seeds, env_kwargs: dict) -> tuple
 
 def run_trial(trial: Trial, folder: Path, episodes: int, first_seed: int, train_kwargs: dict, attempt: int = 1,
               previous_error: str = "") -> dict:
-    """Train (learners; from the latest checkpoint if the folder has one) and evaluate one trial; write its
+    """Train (learners; resuming the run if the folder holds one) and evaluate one trial; write its
     ``result.json`` and return it."""
     _one_thread()
     from agents.config import hyperparams_for
@@ -279,15 +278,17 @@ def run_trial(trial: Trial, folder: Path, episodes: int, first_seed: int, train_
     if trial.is_rule:
         spec = parse_policy(trial.controller)
     else:
-        resumed_from = checkpoint_steps(folder)
-        if not resumed_from:  # an attempt that died before its first checkpoint left nothing worth keeping
+        resume = (folder / "config.yml").exists()  # train() resumes from the newest checkpoint
+        if resume:
+            resumed_from = checkpoint_steps(folder)
+        else:  # an attempt that died before writing its config left nothing to resume
             for path in folder.iterdir():
                 if path.name != "attempt.json":
                     shutil.rmtree(path) if path.is_dir() else path.unlink()
         hyperparams = {**hyperparams_for(trial.env_id, trial.controller), **trial.hyperparams} \
             if trial.hyperparams else None
         run = train(trial.env_id, trial.controller, timesteps=trial.budget, seed=trial.seed,
-                    env_kwargs=trial.env_kwargs, out=folder, resume=resumed_from > 0, hyperparams=hyperparams,
+                    env_kwargs=trial.env_kwargs, out=folder, resume=resume, hyperparams=hyperparams,
                     **train_kwargs)
         spec = parse_policy(f"{trial.controller}:{run}")
     successes, returns = evaluate_episodes(trial.env_id, spec.build, range(first_seed, first_seed + episodes),

@@ -124,11 +124,14 @@ def wait_for(condition, driver, log: Path, seconds: float = 120) -> None:
     while not condition():
         assert driver.poll() is None and time.time() < deadline, log.read_text()
         time.sleep(0.02)
+    time.sleep(0.1)  # a checkpoint is a few files, each written atomically: let the last of them land
 
 
 def test_a_killed_trial_is_retried_and_a_killed_sweep_resumes_without_redoing_finished_trials(tmp_path):
-    # 4 envs x 256 steps: rollouts of 1024 steps, a checkpoint after each, no evaluation during training
-    path = write_sweep(tmp_path, envs=[ENV], controllers=["rule:thesis", "ppo"], seeds=[0], budgets=[3072],
+    # 4 envs x 256 steps: rollouts of 1024 steps, a checkpoint after each, no evaluation during training; the
+    # driver is killed with rollouts still to go (a trial that finished training and died before its result.json
+    # is train()'s case of resuming a finished run)
+    path = write_sweep(tmp_path, envs=[ENV], controllers=["rule:thesis", "ppo"], seeds=[0], budgets=[6144],
                        episodes=1, train={"n_envs": 4, "eval_freq": 10_000, "checkpoint_freq": 1024})
     sweep = load_sweep(path)
     rule, learner = (sweep.folder(t) for t in sweep.trials)
@@ -141,7 +144,7 @@ def test_a_killed_trial_is_retried_and_a_killed_sweep_resumes_without_redoing_fi
     os.kill(attempt()["pid"], signal.SIGKILL)  # the trial's worker dies: the driver retries it
     wait_for(lambda: attempt()["attempt"] == 2 and checkpoint_steps(learner) >= 2048 and
              (rule / "result.json").exists(), driver, log)
-    assert "FAILED CompassGaitWalk-v0_ppo_seed0_t3072 (attempt 1): BrokenProcessPool" in log.read_text()
+    assert "FAILED CompassGaitWalk-v0_ppo_seed0_t6144 (attempt 1): BrokenProcessPool" in log.read_text()
     worker = attempt()["pid"]
     driver.kill()  # now the whole sweep dies: its worker must stop too
     driver.wait()
@@ -149,12 +152,12 @@ def test_a_killed_trial_is_retried_and_a_killed_sweep_resumes_without_redoing_fi
     while alive(worker):
         assert time.time() < deadline, "the trial's worker outlived its driver"
         time.sleep(0.1)
-    assert not (learner / "result.json").exists()
+    assert checkpoint_steps(learner) < 6144 and not (learner / "result.json").exists()
     stamp = os.stat(rule / "result.json").st_mtime_ns
     lines = []
     rule_row, learner_row = run_sweep(sweep, "local", poll=0.5, log=lines.append)
-    assert [line for line in lines if line.startswith("start")] == [f"start {sweep.trials[1].id}"]
+    assert [line for line in lines if line.startswith("start")] == [f"start {sweep.trials[1].id}"], lines
     assert os.stat(rule / "result.json").st_mtime_ns == stamp
-    assert learner_row["status"] == "ok" and 2048 <= learner_row["resumed_from"] < 3072
+    assert learner_row["status"] == "ok" and 2048 <= learner_row["resumed_from"] < 6144
     # its budget, or up to a rollout past it where a resume's checkpoint lay inside a rollout
-    assert 3072 <= learner_row["timesteps"] < 3072 + 1024
+    assert 6144 <= learner_row["timesteps"] < 6144 + 1024
