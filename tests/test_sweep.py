@@ -1,6 +1,7 @@
 """Sweeps: trials from a YAML file on the local process pool and on Ray, retried when their process dies, resumed."""
 
 import csv
+import dataclasses
 import json
 import os
 import signal
@@ -103,7 +104,7 @@ def test_the_report_takes_each_task_s_rules_and_finished_learners_kept_as_traine
     from agents.experiment import KEPT_FILES, task_policies
 
     sweep, rows, _ = local_run
-    sweep.report = {"keep": str(tmp_path / "kept")}
+    sweep = dataclasses.replace(sweep, report={"keep": str(tmp_path / "kept")})
     finished = {r["trial"] for r in rows if r["controller"] == "ppo" and r["seed"] == 1}  # seed 0 unfinished
     kept = tmp_path / "kept" / "ppo" / "CompassGaitWalk-v0_seed1"
     assert task_policies(sweep, ENV, finished, kept=False) == ["rule:thesis", f"ppo:{kept}"]
