@@ -6,7 +6,7 @@ Four tasks, shared by the analytic and the MuJoCo walkers:
 | --- | --- | --- | --- | --- |
 | ``Passive`` | 3° slope | the thesis' passive initial condition (ch. 3.5) + noise | none | no fall, ≥ ``min_steps`` steps, still walking |
 | ``Walk`` | level | a walking post-impact state (the virtual-slope gait of ch. 4.2.1) + noise | none | same, and mean speed ≥ half the target |
-| ``Start`` | level | standing still on both feet, random stance width | none | no fall, ≥ ``min_steps`` steps, still walking |
+| ``Start`` | level | standing still on both feet, random stance width | none | as ``Passive`` (``reward_version`` 1: as ``Walk``) |
 | ``Recover`` | level | as ``Walk`` | horizontal pushes on the hip, occasional full stops | no fall, ≥ ``min_steps`` steps, still walking |
 
 "Still walking" means the walker is not standing at rest when the episode ends. A full stop (``Recover``) brings the
@@ -16,10 +16,22 @@ Reward terms (each reported in ``info`` as ``reward_<term>``):
 - ``forward`` (``Passive``): ``forward_reward_weight · Δx / dt``, the hip's mean speed over the control step;
 - ``speed`` (the level-ground tasks): ``speed_reward_weight · max(−1, 1 − |Δx/dt − v*| / v*)``, v* =
   ``target_speed``: 1 at the target speed, 0 standing still or at twice the target;
-- ``alive``: ``healthy_reward`` per control step while not fallen;
+- ``alive``: ``healthy_reward`` per control step while not fallen (``reward_version`` 0: 1 on ``Passive``, 0.2 on
+  level ground; 1: none);
 - ``energy``: ``−energy_cost_weight · ΔW⁺ / (m_total g L)``, the positive actuator work of the step, made
   dimensionless (its sum over an episode is a cost of transport times the distance in leg lengths);
 - ``ctrl``: ``−ctrl_cost_weight · ‖a‖²`` on the normalised action.
+
+Versions (``reward_version``; the IDs ``-v0`` set 0, ``-v1`` set 1):
+- 0: as above, with the alive bonus: standing still earns it every step (200 per 10 s episode on level ground),
+  more than a start that walks a few steps and falls; ``Start`` asks for no mean speed.
+- 1: progress pays, time does not. No alive bonus by default: the return is the progress term less energy and
+  control, the distance walked per ``dt`` on ``Passive`` (Gymnasium Walker2d's ``forward_reward``) and per ``v*·dt``
+  on level ground up to the target speed (capped there, as dm_control walker's ``move`` reward is at its
+  ``move_speed``). Standing still earns 0, a walk that falls after a few steps what those steps covered, a successful
+  episode more. (Walker2d's ``healthy_reward`` and dm_control's ``stand`` factor pay for staying up, which makes
+  standing a local optimum of a task whose success is walking.) ``Start`` also asks for ``Walk``'s mean speed.
+  Measurements: docs/rewards.md.
 
 One env or many: every method serves the single env (``CompassGaitEnv``) and the batched one
 (``biped_envs.vector.CompassGaitVectorEnv``), so the task logic exists once. Where a method takes ``rng`` it is
@@ -34,6 +46,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
@@ -60,6 +73,8 @@ THESIS_VIRTUAL_SLOPE_STATE = (-0.2989, 0.2989, 1.1413, 0.2167)
 
 
 Rng = np.random.Generator | Sequence[np.random.Generator]
+#: The task versions (``Task.reward_version``, module docstring).
+REWARD_VERSIONS = (0, 1)
 
 
 def _generators(rng: Rng) -> tuple[Sequence[np.random.Generator], bool]:
@@ -126,15 +141,24 @@ class Task:
     name: str = "task"
     default_slope: float = 0.0
     min_steps: int = 5
-    healthy_reward: float = 1.0
+    reward_version: int = 0
+    healthy_reward: float | None = None  # None: the version's (module docstring)
     ctrl_cost_weight: float = 1e-3
     energy_cost_weight: float = 1.0
     reset_noise_scale: float = 0.01
     weight_length: float = field(default=1.0, repr=False)  # m_total · g · L, set by the env (J)
 
+    #: ``reward_version`` 0's alive bonus per control step (version 1 has none).
+    v0_healthy_reward: ClassVar[float] = 1.0
+
     def __post_init__(self) -> None:
         if isinstance(self.min_steps, bool) or int(self.min_steps) != self.min_steps or self.min_steps < 0:
             raise ValueError(f"min_steps must be an integer >= 0, got {self.min_steps!r}")
+        if isinstance(self.reward_version, bool) or self.reward_version not in REWARD_VERSIONS:
+            raise ValueError(f"reward_version must be one of {REWARD_VERSIONS}, got {self.reward_version!r}")
+        self.reward_version = int(self.reward_version)
+        if self.healthy_reward is None:
+            self.healthy_reward = self.v0_healthy_reward if self.reward_version == 0 else 0.0
         self.healthy_reward = check_range("healthy_reward", self.healthy_reward, -1e3, 1e3)
         self.ctrl_cost_weight = check_range("ctrl_cost_weight", self.ctrl_cost_weight, 0.0, 1e3)
         self.energy_cost_weight = check_range("energy_cost_weight", self.energy_cost_weight, 0.0, 1e3)
@@ -184,6 +208,11 @@ class Task:
         return (np.logical_not(summary.fallen) & (summary.steps_taken >= self.min_steps)
                 & np.logical_not(summary.at_rest))
 
+    @property
+    def asks_mean_speed(self) -> bool:
+        """Whether success also asks for a mean speed of half ``target_speed`` (level-ground tasks only)."""
+        return False
+
     # --- the same, for kernels -----------------------------------------------------------------------------
     def kernel_coefficients(self) -> np.ndarray | None:
         """This task's reward and success as the numbers (``K_*`` entries) that the kernels of
@@ -193,10 +222,9 @@ class Task:
         Read at every step, so that a task parameter changed between steps (a curriculum) takes effect as it does
         in the methods.
         """
-        form = _KERNEL_FORMS.get(type(self))
-        if form is None:
+        progress = _KERNEL_PROGRESS.get(type(self))
+        if progress is None:
             return None
-        progress, speed_success = form
         c = np.zeros(N_KERNEL_COEFFICIENTS)
         c[K_PROGRESS] = progress
         c[K_PROGRESS_WEIGHT] = getattr(self, "forward_reward_weight" if progress == PROGRESS_FORWARD
@@ -207,12 +235,12 @@ class Task:
         c[K_CTRL_WEIGHT] = self.ctrl_cost_weight
         c[K_WEIGHT_LENGTH] = self.weight_length
         c[K_MIN_STEPS] = self.min_steps
-        c[K_SPEED_SUCCESS] = speed_success
+        c[K_SPEED_SUCCESS] = 1.0 if self.asks_mean_speed else 0.0
         return c
 
     def kernel_term_names(self) -> tuple[str, ...]:
         """The names of the terms ``kernel_reward_terms`` returns, in its order (that of ``reward_terms``)."""
-        progress = _KERNEL_FORMS[type(self)][0]
+        progress = _KERNEL_PROGRESS[type(self)]
         return ("forward" if progress == PROGRESS_FORWARD else "speed", "alive", "energy", "ctrl")
 
 
@@ -242,7 +270,8 @@ class LevelGroundTask(Task):
 
     target_speed: float = 0.5
     speed_reward_weight: float = 1.0
-    healthy_reward: float = 0.2  # small: standing still must not pay
+    # Small, so that standing pays less than walking; still 200 per episode, more than a start that falls (v1: 0).
+    v0_healthy_reward: ClassVar[float] = 0.2
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -252,6 +281,13 @@ class LevelGroundTask(Task):
     def progress_terms(self, outcome: StepOutcome) -> dict[str, float | np.ndarray]:
         error = np.abs(outcome.dx / outcome.dt - self.target_speed) / self.target_speed
         return {"speed": self.speed_reward_weight * np.maximum(-1.0, 1.0 - error)}
+
+    def is_success(self, summary: EpisodeSummary) -> bool | np.ndarray:
+        success = super().is_success(summary)
+        if not self.asks_mean_speed:
+            return success
+        # mean speed distance / duration >= target / 2, multiplied out so that duration 0 (at reset) needs no guard
+        return success & (summary.distance >= 0.5 * self.target_speed * summary.duration)
 
 
 @dataclass
@@ -263,10 +299,9 @@ class WalkTask(LevelGroundTask):
     def sample_start(self, rng: Rng) -> Start:
         return self._noisy_gait(THESIS_VIRTUAL_SLOPE_STATE, rng)
 
-    def is_success(self, summary: EpisodeSummary) -> bool | np.ndarray:
-        # mean speed distance / duration >= target / 2, multiplied out so that duration 0 (at reset) needs no guard
-        fast_enough = summary.distance >= 0.5 * self.target_speed * summary.duration
-        return super().is_success(summary) & fast_enough
+    @property
+    def asks_mean_speed(self) -> bool:
+        return True
 
 
 @dataclass
@@ -284,6 +319,10 @@ class StartTask(LevelGroundTask):
         low = check_range("stance_half_angle_range[0]", low, 0.02, 0.6)
         high = check_range("stance_half_angle_range[1]", high, low, 0.6)
         self.stance_half_angle_range = (low, high)
+
+    @property
+    def asks_mean_speed(self) -> bool:
+        return self.reward_version >= 1
 
     def sample_start(self, rng: Rng) -> Start:
         generators, single = _generators(rng)
@@ -358,12 +397,12 @@ class RecoverTask(LevelGroundTask):
         return bool(stops[0]) if single else stops
 
 
-# (progress term, speed success) of each task class the kernels know; exact classes only (see kernel_coefficients).
-_KERNEL_FORMS: dict[type, tuple[float, float]] = {
-    PassiveTask: (PROGRESS_FORWARD, 0.0),
-    WalkTask: (PROGRESS_SPEED, 1.0),
-    StartTask: (PROGRESS_SPEED, 0.0),
-    RecoverTask: (PROGRESS_SPEED, 0.0),
+# The progress term of each task class the kernels know; exact classes only (see kernel_coefficients).
+_KERNEL_PROGRESS: dict[type, float] = {
+    PassiveTask: PROGRESS_FORWARD,
+    WalkTask: PROGRESS_SPEED,
+    StartTask: PROGRESS_SPEED,
+    RecoverTask: PROGRESS_SPEED,
 }
 
 
