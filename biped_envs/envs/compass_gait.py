@@ -201,7 +201,8 @@ class CompassGaitEnv(gym.Env):
 
     ## Rewards
     The task's terms (``biped_envs.tasks``), each in ``info`` as ``reward_<term>``: ``forward`` (Passive) or
-    ``speed`` (level ground), ``alive``, ``energy`` (positive actuator work) and ``ctrl``.
+    ``speed`` (level ground), ``alive``, ``energy`` (positive actuator work) and ``ctrl``. From v1 there is no alive
+    bonus: standing still earns 0, and the return grows with the distance walked (up to the target speed).
 
     ## Starting State
     The task's start: a post-impact single-support state with uniform noise of ``reset_noise_scale``, or (Start)
@@ -229,10 +230,13 @@ class CompassGaitEnv(gym.Env):
     | ``dt`` | 0.01 | control step (s) |
     | ``max_hip_torque`` / ``max_ankle_torque`` | 30 / 30 | N·m |
     | ``render_mode`` | ``None`` | ``"rgb_array"`` or ``"human"`` |
-    | ``**task_kwargs`` | | the task's parameters (``target_speed``, ``push_force_range``, reward weights, ...) |
+    | ``**task_kwargs`` | | the task's parameters (``reward_version``, ``target_speed``, reward weights, ...) |
 
     ## Version History
-    * v0: initial version.
+    * v1: rewards that order episodes as success does (the tasks' ``reward_version`` 1): no alive bonus, so that
+      standing still (0) earns no more than a start that walks a few steps and falls, and a success the most;
+      ``Start`` also asks for ``Walk``'s mean speed (half the target). Dynamics unchanged.
+    * v0: initial version: an alive bonus every control step (standing still returns 200 on level ground).
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}

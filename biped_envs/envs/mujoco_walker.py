@@ -123,7 +123,8 @@ class MujocoWalkerEnv(MujocoEnv):
     ## Rewards
     The task's terms (``biped_envs.tasks``), each in ``info`` as ``reward_<term>``: ``forward`` (Passive) or
     ``speed`` (level ground), ``alive``, ``energy`` (positive actuator work, made dimensionless with the walker's
-    total mass) and ``ctrl`` (on all the walker's actions).
+    total mass) and ``ctrl`` (on all the walker's actions). From v1 there is no alive bonus: standing still earns 0,
+    and the return grows with the distance walked (up to the target speed).
 
     ## Starting State
     The task's start: a post-impact single-support state with uniform noise of ``reset_noise_scale`` (both feet
@@ -171,7 +172,7 @@ class MujocoWalkerEnv(MujocoEnv):
     | ``max_knee_torque`` / ``max_torso_torque`` | 30 / 30 | N·m |
     | ``render_mode`` | ``None`` | ``"rgb_array"``, ``"depth_array"`` or ``"human"``, from the camera tracking the hip |
     | ``width`` / ``height`` | 480 / 480 | rendered image size (pixels) |
-    | ``**task_kwargs`` | | the task's parameters (``target_speed``, ``push_force_range``, reward weights, ...) |
+    | ``**task_kwargs`` | | the task's parameters (``reward_version``, ``target_speed``, reward weights, ...) |
 
     ``params`` is the analytic ``CompassGaitParams`` closest to the walker (for rules that read the model): the
     same masses, lengths, foot and friction for the compass and footed walkers (their feet taken massless); for the
@@ -179,7 +180,10 @@ class MujocoWalkerEnv(MujocoEnv):
     leg mass at their centre of mass, and the torso's mass lumped into the hip.
 
     ## Version History
-    * v0: initial version.
+    * v1: rewards that order episodes as success does (the tasks' ``reward_version`` 1): no alive bonus, so that
+      standing still (0) earns no more than a start that walks a few steps and falls, and a success the most;
+      ``Start`` also asks for ``Walk``'s mean speed (half the target). Dynamics unchanged.
+    * v0: initial version: an alive bonus every control step (standing still returns 200 on level ground).
     """
 
     metadata = {"render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 100}
