@@ -117,9 +117,11 @@ def _spread(values: list[float]) -> str:
     return f"{_number(float(np.mean(values)))} [{_number(min(values))}, {_number(max(values))}]"
 
 
-def order_table(seeds: list[int]) -> tuple[list[str], float]:
-    """The table of returns per ID and version, and the seconds it took."""
+def order_table(seeds: list[int]) -> tuple[list[str], dict[int, int], float]:
+    """The table of returns per ID and version, the IDs where the order holds per version, and the seconds it
+    took."""
     started = time.perf_counter()
+    holds = dict.fromkeys(VERSION_KWARGS, 0)
     versions = sorted(VERSION_KWARGS)
     head = "| ID | " + " | ".join(f"{kind} v{v}" for v in versions for kind in KINDS) + " | " + " | ".join(
         f"order v{v}" for v in versions) + " |"
@@ -134,10 +136,11 @@ def order_table(seeds: list[int]) -> tuple[list[str], float]:
                 kept = counted(episodes, kind)
                 note = "" if kind == "standing" else f" ({len(kept)}/{len(seeds)})"
                 cells.append(_spread([e.ret for e in kept]) + note)
+            holds[version] += order_holds(episodes)
             orders.append("yes" if order_holds(episodes) else "**no**")
         lines.append(f"| `{base_id.removesuffix('-v0')}` | " + " | ".join(cells + orders) + " |")
         print(lines[-1], flush=True)
-    return lines, time.perf_counter() - started
+    return lines, holds, time.perf_counter() - started
 
 
 def start_success_table(episodes: int) -> list[str]:
@@ -170,11 +173,13 @@ def main() -> None:
     if args.start_seeds < 1:
         parser.error("--start-seeds must be at least 1")
     warnings.filterwarnings("ignore", message=".*is out of date")  # Gymnasium on -v0, which this compares
-    order, seconds = order_table(args.seeds)
+    order, holds, seconds = order_table(args.seeds)
     start = start_success_table(args.start_seeds)
     text = TEMPLATE.format(seeds=" ".join(map(str, args.seeds)), start_seeds=args.start_seeds,
+                           last_start_seed=args.start_seeds - 1,
                            fall_after=FALL_AFTER_STEPS, rest=REST_HALF_ANGLE, order="\n".join(order),
-                           start="\n".join(start), seconds=seconds)
+                           start="\n".join(start), seconds=seconds, ids=len(BASE_IDS),
+                           holds=", ".join(f"v{v} on {n}" for v, n in holds.items()))
     args.out.write_text(text)
     print(f"wrote {args.out}")
 
@@ -196,7 +201,7 @@ more than one that falls, and standing still must earn no more than a start that
 - **v1** pays progress and nothing for time: no alive bonus (`healthy_reward` 0 unless given). What is left is
   the progress term, less energy and control costs. On `Passive` it is Walker2d's `forward_reward`, Δx/dt: the return
   is the distance over `dt`. On level ground it is the speed term `max(−1, 1 − |v − v*|/v*)`, which is `v/v*` for
-  `−v* ≤ v ≤ v*` (the return is then the distance over `v*·dt`: rocking in place earns nothing) and peaks at the
+  `−v* ≤ v ≤ v*` (the return is then the distance over `v*·dt`: rocking in place that slowly earns nothing) and peaks at the
   target speed (dm_control's `move` reward likewise saturates at its `move_speed`; ours falls again above it, since
   the task is to walk at v*). Standing still earns 0, a fall the distance its few steps covered (less what the
   fall's overspeed costs), a success the most, because it walks the farthest. v1 also gives `Start` the mean-speed
@@ -207,13 +212,14 @@ Mean [min, max] over seeds {seeds}; *falling*: the `thesis` rule for {fall_after
 back at the full hip torque (the count: the episodes that fell); *success*: the `thesis` rule's episodes that met
 the task's success (the count); *standing*: from rest at ±{rest} rad (`Start`: its own reset), zero hip and ankle
 torques (the knee gait holds knees and torso). *Order*: every success above every fall, every fall at least every
-standing episode.
+standing episode. It holds for {holds} of the {ids} IDs. Standing on `Recover` is pushed about (v0: the alive
+bonus until it falls, if it does; v1: the pushes' overspeed costs a little).
 
 {order}
 
 ## Start success with the mean-speed condition
-The `thesis` rule on seeds 0 … {start_seeds} − 1 of each Start task, judged by v0's and v1's success (the same
-episodes).
+The `thesis` rule on seeds 0 … {last_start_seed} of each Start task, judged by v0's and v1's success (the same
+episodes); the last column is the mean speed of the slowest episode v0 counts as a start (v1 asks for 0.25 m/s).
 
 {start}
 """
