@@ -9,7 +9,12 @@
 
 A rule may remember what it saw (``thesis`` on the MuJoCo walkers counts the control steps since the last heel
 strike): like a recurrent SB3 policy it returns its memory as ``state``, to be passed back with the next
-observation, and forgets it where ``episode_start`` is True (``rule_baselines.base``).
+observation, and forgets it where ``episode_start`` is True; called without its state after an episode's first
+step it raises a ValueError (``rule_baselines.base``).
+
+``thesis`` is ch. 7.1.1's rule plus named extensions for walkers the thesis does not model, each on by default
+where ``rule_baselines.thesis.EXTENSIONS`` says: ``make("thesis", env, extensions=())`` is the rule as printed,
+``extensions={"kick_guard": False}`` switches one off (docs/rules/thesis_extensions.md).
 
 | name | rule | meant for |
 | --- | --- | --- |

@@ -4,21 +4,19 @@ A rule is built from the environment it will run in (it reads the walker's param
 ``env.unwrapped``) and at run time sees only the observation, as a learned policy does. A rule may remember what
 it saw (``memory_size`` numbers per env, e.g. the control steps since the last heel strike); it keeps them in
 SB3's ``state``, as a recurrent policy does: pass the returned ``state`` back with the next observation and
-``episode_start`` at resets (``stable_baselines3.common.evaluation.evaluate_policy`` and
-``biped_envs.evaluation.episode_actor`` do). Called without ``state`` such a rule starts from empty memory at every
-call. Subclasses implement ``torques(obs)`` (``torques_with_memory(obs, memory)`` when they remember): the
-physical torques (N·m) ``[hip, stance_ankle, trailing_ankle]`` in the convention of docs/conventions.md for one
+``episode_start`` True at an episode's first step (``stable_baselines3.common.evaluation.evaluate_policy`` and
+``biped_envs.evaluation.episode_actor`` do). Such a rule refuses a call without ``state`` other than an episode's
+first (a ValueError): without its memory it would be a different controller from the one the report measures.
+Subclasses implement ``torques(obs)`` (``torques_with_memory(obs, memory)`` when they remember): the physical
+torques (N·m) ``[hip, stance_ankle, trailing_ankle]`` in the convention of docs/conventions.md for one
 observation; ``predict`` normalises them by the env's torque limits (saturating at ±1, as the actuators would).
 
 Knees and torso. The thesis' rules are written for straight legs. On the MuJoCo knee and torso walkers (action
 entries 3–5: stance knee, swing knee, torso; observations 8–13) every rule gets the same knee gait
 (:class:`rule_baselines.limbs.KneeGait`), which makes those walkers behave as the straight-legged walker the rule
-assumes: the stance knee is locked on its straight stop, the swing knee flexes for ground clearance (the role of
-the compass gait's ignored scuffing, thesis §3.4.1) through a servo that accounts for the swing leg's dynamics
-under the rule's hip torque, and is straight before it lands; in double support both knees are straight; the
-torso is servoed upright. The rule's ankle and push-off laws are unchanged; its hip torque is applied as it
-asks, except where the swing knee could not follow it (the knee gait then shrinks it). The ``thesis`` rule adds
-knee-walker adaptations of its own (rule_baselines.knee_thesis).
+assumes: the stance knee locked straight, the swing knee flexed for ground clearance (the role of the compass
+gait's ignored scuffing, thesis §3.4.1) and straight before it lands, both knees straight in double support, the
+torso upright. The rule's hip torque is applied as it asks, except where the swing knee could not follow it.
 """
 
 from __future__ import annotations
@@ -33,6 +31,13 @@ OBS_TH_ST, OBS_TH_SW, OBS_DTH_ST, OBS_DTH_SW, OBS_BETA, OBS_DBETA, OBS_DOUBLE, O
 OBS_STANCE_KNEE, OBS_SWING_KNEE, OBS_DSTANCE_KNEE, OBS_DSWING_KNEE, OBS_TORSO, OBS_DTORSO = range(8, 14)
 #: Action entries of the leg torques every rule computes; knee and torso torques follow them.
 N_LEG_TORQUES = 3
+#: The walkers a rule can be built for: the analytic compass gait, and the MuJoCo walkers (``walker_kind``).
+WALKER_KINDS = ("analytic", "compass", "footed", "knee", "torso")
+
+
+def walker_kind(env) -> str:
+    """Which walker ``env`` simulates: one of :data:`WALKER_KINDS`."""
+    return getattr(env.unwrapped, "walker_kind", "analytic")
 
 
 class RulePolicy:
@@ -49,8 +54,8 @@ class RulePolicy:
         # walkers add stance knee, swing knee (and torso), which the knee gait drives.
         self.torque_limits = np.asarray(base.torque_limits, dtype=np.float64)
         self.n_actions = len(self.torque_limits)
-        walker = getattr(base, "walker", None)
-        has_knees = walker is not None and walker.has_knees
+        self.walker_kind = walker_kind(env)
+        has_knees = self.walker_kind in ("knee", "torso")
         self.limbs = KneeGait.for_walker(base.walker_params, self.torque_limits[3]) if has_knees else None
         self.action_space = env.action_space
         self.observation_space = env.observation_space
@@ -104,6 +109,12 @@ class RulePolicy:
 
     def _memory(self, state, episode_start, n: int) -> np.ndarray:
         if state is None:
+            if episode_start is None or not np.all(episode_start):
+                raise ValueError(
+                    f"rule {self.name!r} on this walker remembers what it saw (memory_size {self.memory_size}): pass "
+                    "the state it returns back in, with episode_start True at each episode's first step, as for a "
+                    "recurrent SB3 policy: `action, state = policy.predict(obs, state=state, episode_start=start)` "
+                    "(state None and start [True] at the first step; or biped_envs.evaluation.episode_actor)")
             return np.tile(self.initial_memory(), (n, 1))
         memory = np.array(state, dtype=np.float64).reshape(n, self.memory_size)
         if episode_start is not None:

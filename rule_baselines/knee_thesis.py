@@ -1,8 +1,10 @@
 """The thesis rule's own adjustments for the MuJoCo knee and torso walkers (the limb law is rule_baselines.limbs).
 
 The thesis' composite rule (rule_baselines.thesis) is written for the straight-legged walker; on the knee and torso
-walkers the limb law makes the legs behave straight, and the pieces here adapt rule 1 and 2 where the knee walkers'
-masses (2 kg feet, 15 kg in all; the torso walker's 5 kg torso) make the straight-legged model's choices fail.
+walkers the limb law makes the legs behave straight, the view here gives the rule the knee walker's own stance-foot
+reaction, and the extensions here (front foot load, early lift-off, re-step, kick guard; rule_baselines.thesis's
+``EXTENSIONS``) adapt rules 1 and 2 where the knee walkers' masses (2 kg feet, 15 kg in all; the torso walker's
+5 kg torso) make the straight-legged model's choices fail.
 """
 
 from __future__ import annotations
@@ -31,30 +33,20 @@ from rule_baselines.push_off import PushOffLaw, ankle_torque_inside_foot, hip_to
 
 
 class KneePushOffLaw(PushOffLaw):
-    """Rule 1's push-off for the knee walkers, which also keeps the front foot loaded.
+    """Rule 1's push-off on the knee and torso walkers, with two extensions of the thesis rule (None: off).
 
-    The knee walkers are light (15 kg, against the footed walker's 20 kg) and their toe is long (0.20 m): the
-    push-off's rate servo saturates the rear ankle at 30 N·m, where the model leaves the front foot 7 N (5 % of
-    the weight) and MuJoCo's soft contact lets it float off (per-step trace of KneeWalkerStart seed 100: the
-    stance leg handed back and forth between the feet every control step). The rear-ankle torque is shrunk until
-    the model's front-foot load is at least ``front_load`` of the weight.
-
-    **Early lift-off** (``lift_reserve``, J; None: the thesis' end of the push-off only): the rear foot also leaves
-    as soon as the front leg's own rotation carries ``lift_reserve`` more kinetic energy than it needs to vault the
-    front foot (``ModelView.stance_vault_margin``). Rule 1 as written pushes until the front leg is past the
-    vertical; from a wide start stance the rear leg is then 0.6 rad behind (KneeWalkerStart seed 104, half-angle
-    0.30), and the swing leg, with the hip saturated at 30 N·m, either overshoots its target (to −0.72 rad) and
-    lands on a 0.45 rad step after swinging back, or lands with its knee still bent: the impact of that long step
-    leaves too little energy to vault the next stance foot (0.63 rad/s post-impact at −0.38 rad), or the bent new
-    stance knee buckles. Lifting off earlier (front leg near −0.12 rad) leaves a shorter swing and more stance
-    travel for it. Success on KneeWalkerStart seeds 100–149: 0.10 without, 0.50 / 0.66 / 0.64 / 0.62 / 0.56 /
-    0.28 at 0.5 / 0.75 / 1 / 1.25 / 1.5 / 2 J; TorsoWalkerStart 0.00 → 0.52 at 1 J.
+    **Front foot load** (``front_load``, a fraction of the weight): the rear-ankle torque is shrunk until the
+    model's front-foot load is at least ``front_load`` of the weight; the light walker's long toe lets the
+    saturated rear ankle lift the front foot otherwise. **Early lift-off** (``lift_reserve``, J): the rear foot
+    also leaves as soon as the front leg's own rotation carries ``lift_reserve`` more kinetic energy than it needs
+    to vault the front foot (``ModelView.stance_vault_margin``), before rule 1's end; from a wide stance the swing
+    leg otherwise has too far to go. docs/rules/thesis_extensions.md has the evidence for both.
     """
 
     def __init__(self, view, ankle_rate: float, rate_gain: float, friction_margin: float,
-                 front_load: float = 0.15, lift_reserve: float | None = 1.0) -> None:
+                 front_load: float | None = None, lift_reserve: float | None = None) -> None:
         super().__init__(view, ankle_rate, rate_gain, friction_margin)
-        self.front_load = check_range("front_load", front_load, 0.0, 0.5)
+        self.front_load = None if front_load is None else check_range("front_load", front_load, 0.0, 0.5)
         self.lift_reserve = None if lift_reserve is None else check_range("lift_reserve", lift_reserve, 0.0, 1e3)
 
     def finished(self, obs: np.ndarray) -> bool:
@@ -67,6 +59,8 @@ class KneePushOffLaw(PushOffLaw):
 
     def rear_ankle_torque(self, obs: np.ndarray, phase: str, hip: float = 0.0, stance_ankle: float = 0.0) -> float:
         torque = super().rear_ankle_torque(obs, phase, hip, stance_ankle)
+        if self.front_load is None:
+            return torque
         view = self.view
         least = self.front_load * view.params.total_mass * view.params.gravity
 
@@ -162,7 +156,7 @@ class KneeReStep:
                  friction_margin: float, hold_damping: float = 20.0, ramp: float = 0.08,
                  landed_fraction: float = 0.9) -> None:
         self.view, self.limbs, self.swing, self.push = view, limbs, swing, push
-        self.half_angle = check_range("restep", half_angle, 0.0, 0.6, low_open=True)
+        self.half_angle = check_range("restep_half_angle", half_angle, 0.0, 0.6, low_open=True)
         self.zmp_margin, self.friction_margin = zmp_margin, friction_margin
         self.hold_damping = check_range("hold_damping", hold_damping, 0.0, 1e4)
         self.ramp = check_range("ramp", ramp, 0.0, 1.0, low_open=True)
@@ -247,18 +241,15 @@ class KneeReStep:
 
 
 class KneeKickGuard:
-    """The hip's bound while the swing knee is kicked into flexion right after a foot leaves the ground.
+    """The kick guard: the hip's bound while the swing knee is kicked into flexion right after a foot leaves.
 
-    A foot leaves the ground pitched (at the end of a push-off from a wide stance the rear heel is up 0.38 rad), and
-    the walker's levelling servo (100 rad/s, biped_envs.mujoco.walker) snaps it level within some 30 ms; its
-    reaction on the shank, which the knee gait's swing-leg model (a level foot) does not have, kicks the swing knee
-    into flexion at up to 15 rad/s, and the knee servo then brakes it. Braking the 2 kg foot's rise unloads the
-    stance foot far below what the model predicts (KneeWalkerStart seed 148, half-angle 0.269: 55–60 N of the
-    147 N weight, against the model's 92–120 N, 30–40 ms after lift-off), while the saturated hip's reaction pushes
-    it back by 30–35 N: it slips, or hops off the ground and lands by luck (seed 105, the same stance). While the
-    swing foot is behind the stance foot and its knee flexes faster than ``rate`` (rad/s) the hip torque is held
-    within ``limit`` (N·m), which keeps its reaction (about ``limit`` / leg length) inside the cone of a foot
-    loaded that little.
+    A foot leaves the ground pitched heel-up after a push-off from a wide stance, and the walker's levelling servo
+    snaps it level; its reaction on the shank, which the knee gait's swing-leg model (a level foot) does not have,
+    kicks the swing knee into flexion, and braking that unloads the stance foot far below what the model predicts,
+    while the saturated hip's reaction pushes it back: it slips. While the swing foot is behind the stance foot
+    and its knee flexes faster than ``rate`` (rad/s) the hip torque is held within ``limit`` (N·m), which keeps
+    its reaction (about ``limit`` / leg length) inside the cone of a foot loaded that little.
+    docs/rules/thesis_extensions.md has the traces and the numbers.
 
     Args:
         limit: the hip torque's bound (N·m) during the kick.

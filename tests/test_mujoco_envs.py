@@ -291,8 +291,10 @@ def test_rule_baselines_run_unchanged_on_a_footed_env(rule):
     env = make("biped_envs/FootedWalkerStart-v0")
     policy = rule_baselines.make(rule, env)
     obs, _ = env.reset(seed=0)
+    state, start = None, np.array([True])
     for _ in range(20):
-        action, _ = policy.predict(obs, deterministic=True)
+        action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
+        start = np.array([False])
         assert env.action_space.contains(action)
         obs, _, terminated, _, _ = env.step(action)
         if terminated:

@@ -129,7 +129,7 @@ def test_thesis_remembers_the_last_heel_strike_in_sb3_state_and_holds_the_hip_af
     assert state.shape == (3,) and tuple(state[:2]) == (0.14, -0.14)
     held, state = policy.predict(after, state=state, episode_start=np.array([False]))
     assert held[0] == 0.0 and state[2] == 0.0
-    fresh, _ = policy.predict(after)  # no memory of the swap: the swing servo acts
+    fresh, _ = policy.predict(after, episode_start=np.array([True]))  # no memory of the swap: the swing servo acts
     assert fresh[0] < 0.0
     for _ in range(policy.settle_steps - 1):
         held, state = policy.predict(after, state=state)
@@ -173,7 +173,7 @@ def test_every_rule_drives_the_knees_and_torso_of_the_mujoco_walkers(env_id, n_a
     env = gym.make(env_id)
     obs, _ = env.reset(seed=0)
     for name in rule_baselines.RULES:
-        action, _ = rule_baselines.make(name, env).predict(obs)
+        action, _ = rule_baselines.make(name, env).predict(obs, episode_start=np.array([True]))
         assert action.shape == (n_actions,) and env.action_space.contains(action)
         assert action[3] < 0.0  # the stance knee extends, against its stop
     assert rule_baselines.make("passive", env).predict(obs)[0][4] > 0.0  # the trailing foot is behind: it flexes
@@ -354,7 +354,7 @@ def test_thesis_re_steps_the_knee_walker_out_of_a_narrow_stance():
     """Standing at half-angle 0.20 rule 1's push-off onset would lift the knee walker's front foot and its centre
     of mass is behind the front heel (no weight shift either): the rule steps the front foot out first — the
     rear leg alone on the ground, the front foot landing at least 0.9 × 0.3 out — and then starts and walks
-    (without the re-step, ``restep=None``, it slips at once)."""
+    (without the re-step, ``extensions={"re_step": False}``, it slips at once)."""
     alpha = 0.20
     env = gym.make("biped_envs/KneeWalkerStart-v0", init_state=np.array([-alpha, alpha, 0.0, 0.0]))
     stances = []
@@ -365,10 +365,10 @@ def test_thesis_re_steps_the_knee_walker_out_of_a_narrow_stance():
 
     info = run_episode(env, rule_baselines.make("thesis", env), seed=0, on_step=note_landing)
     assert info["is_success"] and stances[0] >= 0.27
-    info = run_episode(env, rule_baselines.make("thesis", env, restep=None), seed=0)
+    info = run_episode(env, rule_baselines.make("thesis", env, extensions={"re_step": False}), seed=0)
     assert info["fall_reason"] == "slip"
-    with pytest.raises(ValueError, match="restep"):
-        rule_baselines.make("thesis", env, restep=-0.1)
+    with pytest.raises(ValueError, match="restep_half_angle"):
+        rule_baselines.make("thesis", env, restep_half_angle=-0.1)
     footed = rule_baselines.make("thesis", gym.make("biped_envs/FootedWalkerStart-v0"))
     assert footed.restep is None and footed.memory_size == 3
 
@@ -388,4 +388,4 @@ def test_thesis_knee_walker_counts_the_ankle_work_before_rolling_back():
     with pytest.raises(ValueError, match="rollback_ankle_work"):
         rule_baselines.make("thesis", env, rollback_ankle_work=-1.0)
     for env_id in ("biped_envs/FootedWalkerWalk-v0", "biped_envs/TorsoWalkerWalk-v0"):
-        assert rule_baselines.make("thesis", gym.make(env_id)).rollback_ankle_work == 0.0
+        assert "roll_back_ankle_work" not in rule_baselines.make("thesis", gym.make(env_id)).extensions
