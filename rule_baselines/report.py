@@ -4,7 +4,7 @@
     python -m rule_baselines.report --episodes 10   # a quicker look
 
 Five parts: the rules × envs table (success, distance, speed, cost of transport, falls by reason, ZMP
-violations, slips); the push-off onset torque from rest against the ankle limit on each walker's feet (why rule
+violations, slips; the `thesis` rule also as printed, without our extensions, beside ours); the push-off onset torque from rest against the ankle limit on each walker's feet (why rule
 1 cannot start most of the knee and torso walkers' Start stances); the `thesis` rule started from rest at each
 stance width, beside the width its own gait strikes at (where a Recover task's full stop leaves it); the
 virtual-slope walker's ZMP range against φ = 1°…5° (thesis Fig. 4.5); and the spring-damper walker's walking and
@@ -36,18 +36,25 @@ ANALYTIC_ENVS = [f"biped_envs/CompassGait{task}-v0" for task in ("Passive", "Wal
 MUJOCO_ENVS = [f"biped_envs/{walker}Walker{task}-v0" for walker in ("Footed", "Knee", "Torso")
                for task in ("Walk", "Start", "Recover")]
 THESIS_TARGETS = {"Start": 0.9, "Recover": 0.8}
+AS_PRINTED = "thesis (as printed)"
 
 
 def registered_envs() -> list[str]:
     return [env_id for env_id in ANALYTIC_ENVS + MUJOCO_ENVS if env_id in gym.registry]
 
 
+#: The rules of the table, each with its default parameters, and the thesis' composite rule as printed (ch. 7.1.1
+#: without our extensions, rule_baselines.thesis.EXTENSIONS): (label, rule, parameters).
+TABLE_RULES = [(name, name, {}) for name in rule_baselines.RULES] + [(AS_PRINTED, "thesis", {"extensions": ()})]
+
+
 def rules_table(episodes: int) -> list[dict]:
     rows = []
     for env_id in registered_envs():
-        for name in rule_baselines.RULES:
-            records = run_episodes(env_id, lambda env, name=name: rule_baselines.make(name, env), range(episodes))
-            rows.append({"rule": name, "env": env_id, **summarise(records)})
+        for label, name, params in TABLE_RULES:
+            records = run_episodes(env_id, lambda env, name=name, params=params: rule_baselines.make(
+                name, env, **params), range(episodes))
+            rows.append({"rule": label, "env": env_id, **summarise(records)})
     return rows
 
 
@@ -197,6 +204,22 @@ def write_report(out: Path, episodes: int) -> None:
             if row["rule"] == "thesis" and task.endswith(suffix):
                 verdict = "meets" if row["success_rate"] >= target else "falls short of"
                 lines.append(f"- {task}: success {row['success_rate']:.2f}, {verdict} the {target:.0%} target.")
+    lines += [
+        "",
+        "### The thesis' rule as printed beside ours",
+        "`thesis (as printed)` is ch. 7.1.1's rules 1 and 2 with the guidelines, none of our extensions",
+        "(`rule_baselines.make(\"thesis\", env, extensions=())`); `thesis` has the walker's default extensions",
+        "(`rule_baselines.thesis.EXTENSIONS`; docs/rules/thesis_extensions.md says what each answers). On the knee",
+        "and torso walkers both run with the knee gait that makes those walkers' legs straight.",
+        "",
+        "| env | as printed: success | falls | ours: success | falls |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    by_cell = {(row["rule"], row["env"]): row for row in table}
+    for env_id in dict.fromkeys(row["env"] for row in table):
+        printed, ours = by_cell[(AS_PRINTED, env_id)], by_cell[("thesis", env_id)]
+        lines.append(f"| {env_id.split('/')[1]} | {printed['success_rate']:.2f} | {format_falls(printed['falls'])} | "
+                     f"{ours['success_rate']:.2f} | {format_falls(ours['falls'])} |")
     lines += [
         "",
         "## Starting from rest: the push-off onset against the ankle limit",
