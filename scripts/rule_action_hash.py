@@ -1,9 +1,10 @@
 """Fingerprint of a rule's actions: a SHA-256 over every action it takes in a set of seeded episodes.
 
 A refactor of a rule that must not change its behaviour leaves the fingerprint unchanged; run it on both
-commits (e.g. from a ``git worktree`` of the old one, with ``PYTHONPATH`` set to it):
+commits, each from its own checkout with ``PYTHONPATH=.`` (Python puts the script's folder, not the current one,
+first on the path, so without it the installed copy of ``rule_baselines`` runs):
 
-    python scripts/rule_action_hash.py                       # thesis on the default envs and seeds
+    PYTHONPATH=. python scripts/rule_action_hash.py          # thesis on the default envs and seeds
     python scripts/rule_action_hash.py --envs biped_envs/KneeWalkerStart-v0 --seeds 0 1 2 --steps 1000
     python scripts/rule_action_hash.py --params "{'kick_hip_limit': 1e3}"   # with the rule's keyword arguments
 

@@ -232,8 +232,8 @@ def test_a_foot_sliding_on_its_friction_cone_is_a_slip():
 
 def test_a_fast_foot_far_inside_its_friction_cone_is_not_a_slip():
     """MuJoCo's soft contact takes a few milliseconds to stop a landing foot that friction holds: a foot moving at
-    0.3 m/s with |F_x| = 0.25 mu F_y (what such landings show, scripts/slip_friction_ratio.py) is no slip; the same
-    foot on its cone is."""
+    0.3 m/s with |F_x| = 0.25 mu F_y (what such landings show, ``python -m rule_baselines.study friction``) is no
+    slip; the same foot on its cone is."""
     from biped_envs.mujoco.walker import FootContact
 
     env = make("biped_envs/FootedWalkerWalk-v0")

@@ -389,3 +389,25 @@ def test_thesis_knee_walker_counts_the_ankle_work_before_rolling_back():
         rule_baselines.make("thesis", env, rollback_ankle_work=-1.0)
     for env_id in ("biped_envs/FootedWalkerWalk-v0", "biped_envs/TorsoWalkerWalk-v0"):
         assert "roll_back_ankle_work" not in rule_baselines.make("thesis", gym.make(env_id)).extensions
+
+
+def test_study_success_rates_tell_a_walking_rule_from_a_passive_one():
+    """rule_baselines.study success: the thesis rule walks CompassGaitWalk's first two seeds, the passive one falls
+    on level ground."""
+    from rule_baselines.study import success_rates
+
+    env_ids = ["biped_envs/CompassGaitWalk-v0"]
+    assert success_rates("thesis", env_ids, {}, range(2)) == [1.0]
+    assert success_rates("passive", env_ids, {}, range(2)) == [0.0]
+
+
+def test_study_falls_names_the_fall_and_what_came_before_it():
+    """rule_baselines.study falls: the passive walker on level MuJoCo ground falls in its first step; the analytic
+    env, which has no MuJoCo walker to read pushes from, is refused."""
+    from rule_baselines.study import fall_contexts
+
+    outcomes = fall_contexts("biped_envs/FootedWalkerWalk-v0", "passive", {}, range(1), 1.0, 2.0)
+    (outcome, count), = outcomes.items()
+    assert count == 1 and outcome.split(" after ")[1] in ("walking", "heel strike")
+    with pytest.raises(ValueError, match="MuJoCo"):
+        fall_contexts("biped_envs/CompassGaitRecover-v0", "thesis", {}, range(1), 1.0, 2.0)

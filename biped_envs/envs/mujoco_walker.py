@@ -46,7 +46,7 @@ SLIP_SPEED = 0.05
 #: ... and "at the Coulomb limit" means |F_x| >= this fraction of μ F_y. MuJoCo's contacts are soft: a landing foot
 #: that the friction cone holds still comes to rest over a few milliseconds, sliding at 0.05–0.8 m/s meanwhile
 #: with |F_x| / μ F_y ≈ 0.2–0.3; a foot that really slides sits on its cone (the ratio is 1.000 to three digits;
-#: ``python scripts/slip_friction_ratio.py``). Only the latter is Coulomb slip (thesis eq. 7.1), and only it is
+#: ``python -m rule_baselines.study friction``). Only the latter is Coulomb slip (thesis eq. 7.1), and only it is
 #: a fall.
 SLIP_FRICTION_FRACTION = 0.95
 #: A stance foot pitched more than this (rad) off the ground has rotated about its toe or heel: the centre of
