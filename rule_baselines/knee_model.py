@@ -2,9 +2,8 @@
 
 The compass-gait model the rules read (``env.unwrapped.params``) lumps each knee-walker leg into one straight rod
 and the torso into the hip. In single support that misses what the swing knee does: right after a push-off from a
-wide stance the swing knee flexes fast (the swing leg 0.6 rad behind the hip, the hip servo saturated) and the stance
-foot carried 83 N where the lumped model predicted 138 N (KneeWalkerStart seed 100), so the stance ankle's torque,
-bounded by the lumped model to keep the centre of pressure 0.8 of the way to the toe, tipped the foot over its toe.
+wide stance the swing knee flexes fast and the stance foot carries far less than the lumped model predicts, so a
+stance-ankle torque bounded by the lumped model tips the foot over its toe (docs/rules/knee_gait.md).
 
 This model has the knee walker's own masses (``biped_envs.mujoco.KneeParams``: point masses mid-thigh and mid-shank,
 the hip, the torso's mass; the swing foot as a point at its ankle, held level by the walker's servo, with the couple

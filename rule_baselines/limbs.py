@@ -10,8 +10,7 @@ walker the rule assumes:
   (:class:`SwingLeg`) whose light thigh sits between the hip motor and the heavy shank and foot. Joint by joint
   its effective inertias are small: the knee's 0.012 kg·m² with the hip free, the hip's 0.05 kg·m² with the knee
   free. A PD on the knee alone with the 10 ms zero-order hold of the control step is unstable there (damping
-  ``d·dt/I`` far above 2: a 17 N·m·s/rad damper chattered at ±30 N·m in alternate steps and the thigh whipped the
-  hip). Here the knee torque is solved from the swing leg's equations of motion, given the rule's hip torque, so
+  ``d·dt/I`` far above 2; docs/rules/knee_gait.md). Here the knee torque is solved from the swing leg's equations of motion, given the rule's hip torque, so
   that the knee follows an acceleration chosen by a PD in acceleration units: the leg then answers the hip torque
   with its rigid-leg inertia (2.2 kg·m²), as the rule's hip servo assumes, and the knee's loop gains are
   independent of the inertia;
@@ -137,8 +136,7 @@ class KneeGait:
             retraction torque.
         lean_step: the largest error (rad) of the torso's PD towards a lean target (:meth:`torques`' ``torso_lean``),
             so that it leans over a few control steps: the torso motor's reaction falls on the front thigh, and a
-            saturated 30 N·m step towards a 0.3 rad lean lifted the lightly loaded front foot of a standing torso
-            walker at once (TorsoWalkerStart seed 129).
+            saturated step towards a lean lifts the lightly loaded front foot of a standing torso walker.
         torso_stiffness, torso_damping: the torso's PD towards upright; the stiffness exceeds the 5 kg torso's
             gravity moment per radian (24.5 N·m/rad), so it stands.
     """
@@ -217,7 +215,7 @@ class KneeGait:
         """Hip and knee torques of the swing leg: the knee torque that gives the knee its PD acceleration under the
         hip torque ``hip``, and ``hip`` itself unless that knee torque is beyond the knee's limit; then the hip
         torque is shrunk until the knee can follow it (a saturated knee lets the thigh run ahead, and the flexion
-        overshoots: 0.96 rad for a 0.49 rad target in the first step of KneeWalkerStart seed 100). ``target``: the
+        overshoots). ``target``: the
         knee's flexion target, :meth:`swing_knee_target` by default."""
         q, dq = obs[OBS_SWING_KNEE], obs[OBS_DSWING_KNEE]
         target = self.swing_knee_target(obs) if target is None else target
@@ -236,8 +234,7 @@ class KneeGait:
             return hip, min(knee, 0.0) - self.knee_hold  # straight: the stop holds what would extend it further
         if target <= 0.0 and q > self.straight_tolerance and hip * share > 0.0:
             # The knee must straighten before the foot lands, and a hip torque pulling the thigh back (the rule's
-            # swing-leg retraction) flexes it: it waits. Without this the torso walker landed on a knee still bent
-            # 0.46 rad and slipped (TorsoWalkerWalk seed 115).
+            # swing-leg retraction) flexes it: it waits (a bent knee that lands buckles or slips).
             hip, knee = 0.0, free
         if abs(knee) > self.knee_limit:
             bound = math.copysign(self.knee_limit, knee)

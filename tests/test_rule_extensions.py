@@ -63,6 +63,20 @@ def test_the_table_has_a_default_for_every_walker_and_none_only_where_the_walker
     assert default_extensions("torso") - default_extensions("knee") == {"torso_lean"}
 
 
+def test_the_docs_table_of_defaults_is_the_code_table():
+    """docs/rules/thesis_extensions.md's table of defaults per walker says what EXTENSIONS says."""
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "docs" / "rules" / "thesis_extensions.md").read_text()
+    symbols = {"✓": True, "·": False, "–": None}
+    rows = {}
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if len(cells) == 7 and cells[0] in EXTENSIONS:
+            rows[cells[0]] = tuple(symbols[c] for c in cells[1:6])
+    assert rows == EXTENSIONS
+
+
 def test_extensions_switch_one_or_name_all_and_bad_names_raise_value_error():
     assert thesis("knee").extensions == default_extensions("knee")
     assert thesis("knee", kick_guard=False).extensions == default_extensions("knee") - {"kick_guard"}
