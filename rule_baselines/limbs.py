@@ -10,8 +10,9 @@ walker the rule assumes:
   (:class:`SwingLeg`) whose light thigh sits between the hip motor and the heavy shank and foot. Joint by joint
   its effective inertias are small: the knee's 0.012 kg·m² with the hip free, the hip's 0.05 kg·m² with the knee
   free. A PD on the knee alone with the 10 ms zero-order hold of the control step is unstable there (damping
-  ``d·dt/I`` far above 2; docs/rules/knee_gait.md). Here the knee torque is solved from the swing leg's equations of motion, given the rule's hip torque, so
-  that the knee follows an acceleration chosen by a PD in acceleration units: the leg then answers the hip torque
+  ``d·dt/I`` far above 2; docs/rules/knee_gait.md). Here the knee torque is solved from the swing leg's equations
+  of motion, given the rule's hip torque, so that the knee follows an acceleration chosen by a PD in acceleration
+  units: the leg then answers the hip torque
   with its rigid-leg inertia (2.2 kg·m²), as the rule's hip servo assumes, and the knee's loop gains are
   independent of the inertia;
 - **knee target from ground clearance** (the role of the compass gait's ignored scuffing, thesis §3.4.1): while

@@ -4,8 +4,9 @@
     python -m rule_baselines.report --episodes 10   # a quicker look
 
 Five parts: the rules × envs table (success, distance, speed, cost of transport, falls by reason, ZMP
-violations, slips; the `thesis` rule also as printed, without our extensions, beside ours); the push-off onset torque from rest against the ankle limit on each walker's feet (why rule
-1 cannot start most of the knee and torso walkers' Start stances); the `thesis` rule started from rest at each
+violations, slips; the `thesis` rule also as printed, without our extensions, beside ours); the push-off onset
+torque from rest against the ankle limit on each walker's feet (why rule 1 cannot start most of the knee and torso
+walkers' Start stances); the `thesis` rule started from rest at each
 stance width, beside the width its own gait strikes at (where a Recover task's full stop leaves it); the
 virtual-slope walker's ZMP range against φ = 1°…5° (thesis Fig. 4.5); and the spring-damper walker's walking and
 ZMP range over a grid of ankle and hip stiffnesses (thesis Fig. 4.6).

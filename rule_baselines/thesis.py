@@ -2,13 +2,18 @@
 
 The thesis' rule, phase by phase (read from the observation alone), beside its text (:meth:`ThesisPolicy.torques`):
 
-| phase | ch. 7.1.1 | here |
-| --- | --- | --- |
-| standing / push-off (both feet down) | rule 1: "apply constant angular velocity at the ankle till the front leg crosses vertical and the projection of walker CoM crosses front ankle"; eq. 7.1: no slip | the rear ankle's rate servo to ``ankle_rate``, shrunk into both friction cones (:class:`~rule_baselines.push_off.PushOffLaw`) |
-| standing in a stance narrower than the toe | guideline 4: "the support will be shifted to front leg" | the front ankle moves the weight onto the front foot, then the rear leg lifts |
-| lift-off (rule 1 done) | guideline 4: "it will be easy to lift the rear leg" | the rear toe is lifted; the hip starts the swing, inside the front foot's cone |
-| single support | rule 2: "the swing leg is brought forward quickly"; "damper ... at the stance leg ankle to slow down falling"; "ankle push-off helps" | the hip servoes the swing leg to −``step_angle``; the stance ankle regulates the energy to ``target_energy`` (pushing while short, damping while above), its centre of pressure inside the foot (guideline 5) |
-| stopped on both feet | rule 1: "stuck in zero KE position but standing" | rule 1 again: the walker restarts |
+- **standing / push-off** (both feet down). Rule 1: "apply constant angular velocity at the ankle till the front
+  leg crosses vertical and the projection of walker CoM crosses front ankle"; eq. 7.1: no slip. Here: the rear
+  ankle's rate servo to ``ankle_rate``, shrunk into both friction cones (rule_baselines.push_off.PushOffLaw).
+- **standing in a stance narrower than the toe**. Guideline 4: "the support will be shifted to front leg". Here: the
+  front ankle moves the weight onto the front foot, then the rear leg lifts.
+- **lift-off** (rule 1 done). Guideline 4: "it will be easy to lift the rear leg". Here: the rear toe is lifted,
+  the hip starts the swing, inside the front foot's friction cone.
+- **single support**. Rule 2: "the swing leg is brought forward quickly"; "damper can be used at the stance leg
+  ankle to slow down falling"; "ankle push-off helps". Here: the hip servoes the swing leg to −``step_angle``; the
+  stance ankle regulates the energy to ``target_energy`` (pushing while short of it, damping while above), its
+  centre of pressure inside the foot (guideline 5).
+- **stopped on both feet**. Rule 1: "when walker is stuck in zero KE position but standing". Here: rule 1 again.
 
 The energy target defaults to the post-impact energy of the 4° virtual-slope gait of ch. 4.2.1, a gait the walker
 is known to sustain. Torques change only through the state, so they stay continuous within each phase (guideline 6).
