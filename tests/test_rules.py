@@ -308,13 +308,13 @@ def test_thesis_vault_push_survives_a_backward_push_in_early_stance(delay):
     """A 60 N backward push for 0.1 s, ``delay`` s after the footed walker's third heel strike, while the hip swings
     the leg forward and the stance leg slows before mid-stance: with the vault push (``vault_gain``) the stance
     ankle pushes while the stance leg alone could not vault its foot, and the walker walks on; without it
-    (``vault_gain=0``) the energy regulation, which counts the swing leg's kinetic energy, leaves the ankle idle,
+    (``extensions={"vault_push": False}``) the energy regulation, which counts the swing leg's kinetic energy, leaves the ankle idle,
     the walker stalls, rolls back and slips."""
     outcomes = {}
-    for gain in (None, 0.0):
+    for pushes in (True, False):
         task = _PushedWalk(force=-60.0)
         env = gym.make("biped_envs/FootedWalkerWalk-v0", task=task, max_episode_steps=500)
-        policy = rule_baselines.make("thesis", env, vault_gain=gain)
+        policy = rule_baselines.make("thesis", env, extensions={"vault_push": pushes})
         strikes = 0
 
         def on_step(obs, info):
@@ -325,8 +325,8 @@ def test_thesis_vault_push_survives_a_backward_push_in_early_stance(delay):
 
         info = run_episode(env, policy, seed=0, on_step=on_step)
         assert task.push_start < 3.0
-        outcomes[gain] = info["fall_reason"]
-    assert outcomes == {None: "", 0.0: "slip"}
+        outcomes[pushes] = info["fall_reason"]
+    assert outcomes == {True: "", False: "slip"}
 
 
 def test_thesis_vault_gain_is_checked():
@@ -341,7 +341,7 @@ def test_thesis_kick_guard_starts_the_knee_walker_where_the_lift_off_slipped():
     alpha = 0.25
     env = gym.make("biped_envs/KneeWalkerStart-v0", init_state=np.array([-alpha, alpha, 0.0, 0.0]))
     assert run_episode(env, rule_baselines.make("thesis", env), seed=0)["is_success"]
-    unbounded = rule_baselines.make("thesis", env, kick_hip_limit=1e3)  # beyond any hip torque: no bound
+    unbounded = rule_baselines.make("thesis", env, extensions={"kick_guard": False})
     info = run_episode(env, unbounded, seed=0)
     assert info["fall_reason"] == "slip" and info["steps_taken"] == 0
     with pytest.raises(ValueError, match="kick_hip_limit"):
@@ -377,13 +377,13 @@ def test_thesis_knee_walker_counts_the_ankle_work_before_rolling_back():
     """A slow landing of the knee walker (half-angle 0.30 at 0.74 rad/s, as after a push): its energy is short of
     vaulting the stance foot, but the stance ankle can push the rest of the way inside the foot's ZMP limits.
     Counting that work (``rollback_ankle_work``) the hip swings the leg forward and the walker walks on; without it
-    (``rollback_ankle_work=0``) the rule holds the swing leg behind to land rolling back, the stance leg stalls
+    (``extensions={"roll_back_ankle_work": False}``) the rule holds the swing leg behind to land rolling back, the stance leg stalls
     before the vertical and the walker falls (a slip)."""
     env = gym.make("biped_envs/KneeWalkerWalk-v0", init_state=np.array([-0.30, 0.30, 0.74, 0.70]),
                    max_episode_steps=400)
     info = run_episode(env, rule_baselines.make("thesis", env), seed=0)
     assert info["fall_reason"] == "" and info["steps_taken"] >= 4
-    info = run_episode(env, rule_baselines.make("thesis", env, rollback_ankle_work=0.0), seed=0)
+    info = run_episode(env, rule_baselines.make("thesis", env, extensions={"roll_back_ankle_work": False}), seed=0)
     assert info["fall_reason"] == "slip"
     with pytest.raises(ValueError, match="rollback_ankle_work"):
         rule_baselines.make("thesis", env, rollback_ankle_work=-1.0)
@@ -411,3 +411,12 @@ def test_study_falls_names_the_fall_and_what_came_before_it():
     assert count == 1 and outcome.split(" after ")[1] in ("walking", "heel strike")
     with pytest.raises(ValueError, match="MuJoCo"):
         fall_contexts("biped_envs/CompassGaitRecover-v0", "thesis", {}, range(1), 1.0, 2.0)
+
+
+def test_study_friction_ratios_are_inside_the_coulomb_cone():
+    """rule_baselines.study friction: |F_x| / μ F_y of fast-moving loaded MuJoCo feet — the landings of the passive
+    walker's first step — lies in (0, 1]: MuJoCo's friction cone bounds it, and a foot counts only while loaded."""
+    from rule_baselines.study import friction_ratios
+
+    ratios = friction_ratios("passive", "biped_envs/FootedWalkerWalk-v0", range(100, 101))
+    assert ratios.size > 0 and ratios.min() > 0.0 and ratios.max() <= 1.0 + 1e-6
