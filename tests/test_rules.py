@@ -129,7 +129,7 @@ def test_thesis_remembers_the_last_heel_strike_in_sb3_state_and_holds_the_hip_af
     assert state.shape == (3,) and tuple(state[:2]) == (0.14, -0.14)
     held, state = policy.predict(after, state=state, episode_start=np.array([False]))
     assert held[0] == 0.0 and state[2] == 0.0
-    fresh, _ = policy.predict(after)  # no memory of the swap: the swing servo acts
+    fresh, _ = policy.predict(after, episode_start=np.array([True]))  # no memory of the swap: the swing servo acts
     assert fresh[0] < 0.0
     for _ in range(policy.settle_steps - 1):
         held, state = policy.predict(after, state=state)
@@ -173,7 +173,7 @@ def test_every_rule_drives_the_knees_and_torso_of_the_mujoco_walkers(env_id, n_a
     env = gym.make(env_id)
     obs, _ = env.reset(seed=0)
     for name in rule_baselines.RULES:
-        action, _ = rule_baselines.make(name, env).predict(obs)
+        action, _ = rule_baselines.make(name, env).predict(obs, episode_start=np.array([True]))
         assert action.shape == (n_actions,) and env.action_space.contains(action)
         assert action[3] < 0.0  # the stance knee extends, against its stop
     assert rule_baselines.make("passive", env).predict(obs)[0][4] > 0.0  # the trailing foot is behind: it flexes
@@ -308,13 +308,13 @@ def test_thesis_vault_push_survives_a_backward_push_in_early_stance(delay):
     """A 60 N backward push for 0.1 s, ``delay`` s after the footed walker's third heel strike, while the hip swings
     the leg forward and the stance leg slows before mid-stance: with the vault push (``vault_gain``) the stance
     ankle pushes while the stance leg alone could not vault its foot, and the walker walks on; without it
-    (``vault_gain=0``) the energy regulation, which counts the swing leg's kinetic energy, leaves the ankle idle,
+    (``extensions={"vault_push": False}``) the energy regulation, which counts the swing leg's kinetic energy, leaves the ankle idle,
     the walker stalls, rolls back and slips."""
     outcomes = {}
-    for gain in (None, 0.0):
+    for pushes in (True, False):
         task = _PushedWalk(force=-60.0)
         env = gym.make("biped_envs/FootedWalkerWalk-v0", task=task, max_episode_steps=500)
-        policy = rule_baselines.make("thesis", env, vault_gain=gain)
+        policy = rule_baselines.make("thesis", env, extensions={"vault_push": pushes})
         strikes = 0
 
         def on_step(obs, info):
@@ -325,8 +325,8 @@ def test_thesis_vault_push_survives_a_backward_push_in_early_stance(delay):
 
         info = run_episode(env, policy, seed=0, on_step=on_step)
         assert task.push_start < 3.0
-        outcomes[gain] = info["fall_reason"]
-    assert outcomes == {None: "", 0.0: "slip"}
+        outcomes[pushes] = info["fall_reason"]
+    assert outcomes == {True: "", False: "slip"}
 
 
 def test_thesis_vault_gain_is_checked():
@@ -341,7 +341,7 @@ def test_thesis_kick_guard_starts_the_knee_walker_where_the_lift_off_slipped():
     alpha = 0.25
     env = gym.make("biped_envs/KneeWalkerStart-v0", init_state=np.array([-alpha, alpha, 0.0, 0.0]))
     assert run_episode(env, rule_baselines.make("thesis", env), seed=0)["is_success"]
-    unbounded = rule_baselines.make("thesis", env, kick_hip_limit=1e3)  # beyond any hip torque: no bound
+    unbounded = rule_baselines.make("thesis", env, extensions={"kick_guard": False})
     info = run_episode(env, unbounded, seed=0)
     assert info["fall_reason"] == "slip" and info["steps_taken"] == 0
     with pytest.raises(ValueError, match="kick_hip_limit"):
@@ -354,7 +354,7 @@ def test_thesis_re_steps_the_knee_walker_out_of_a_narrow_stance():
     """Standing at half-angle 0.20 rule 1's push-off onset would lift the knee walker's front foot and its centre
     of mass is behind the front heel (no weight shift either): the rule steps the front foot out first — the
     rear leg alone on the ground, the front foot landing at least 0.9 × 0.3 out — and then starts and walks
-    (without the re-step, ``restep=None``, it slips at once)."""
+    (without the re-step, ``extensions={"re_step": False}``, it slips at once)."""
     alpha = 0.20
     env = gym.make("biped_envs/KneeWalkerStart-v0", init_state=np.array([-alpha, alpha, 0.0, 0.0]))
     stances = []
@@ -365,10 +365,10 @@ def test_thesis_re_steps_the_knee_walker_out_of_a_narrow_stance():
 
     info = run_episode(env, rule_baselines.make("thesis", env), seed=0, on_step=note_landing)
     assert info["is_success"] and stances[0] >= 0.27
-    info = run_episode(env, rule_baselines.make("thesis", env, restep=None), seed=0)
+    info = run_episode(env, rule_baselines.make("thesis", env, extensions={"re_step": False}), seed=0)
     assert info["fall_reason"] == "slip"
-    with pytest.raises(ValueError, match="restep"):
-        rule_baselines.make("thesis", env, restep=-0.1)
+    with pytest.raises(ValueError, match="restep_half_angle"):
+        rule_baselines.make("thesis", env, restep_half_angle=-0.1)
     footed = rule_baselines.make("thesis", gym.make("biped_envs/FootedWalkerStart-v0"))
     assert footed.restep is None and footed.memory_size == 3
 
@@ -377,15 +377,46 @@ def test_thesis_knee_walker_counts_the_ankle_work_before_rolling_back():
     """A slow landing of the knee walker (half-angle 0.30 at 0.74 rad/s, as after a push): its energy is short of
     vaulting the stance foot, but the stance ankle can push the rest of the way inside the foot's ZMP limits.
     Counting that work (``rollback_ankle_work``) the hip swings the leg forward and the walker walks on; without it
-    (``rollback_ankle_work=0``) the rule holds the swing leg behind to land rolling back, the stance leg stalls
+    (``extensions={"roll_back_ankle_work": False}``) the rule holds the swing leg behind to land rolling back, the stance leg stalls
     before the vertical and the walker falls (a slip)."""
     env = gym.make("biped_envs/KneeWalkerWalk-v0", init_state=np.array([-0.30, 0.30, 0.74, 0.70]),
                    max_episode_steps=400)
     info = run_episode(env, rule_baselines.make("thesis", env), seed=0)
     assert info["fall_reason"] == "" and info["steps_taken"] >= 4
-    info = run_episode(env, rule_baselines.make("thesis", env, rollback_ankle_work=0.0), seed=0)
+    info = run_episode(env, rule_baselines.make("thesis", env, extensions={"roll_back_ankle_work": False}), seed=0)
     assert info["fall_reason"] == "slip"
     with pytest.raises(ValueError, match="rollback_ankle_work"):
         rule_baselines.make("thesis", env, rollback_ankle_work=-1.0)
     for env_id in ("biped_envs/FootedWalkerWalk-v0", "biped_envs/TorsoWalkerWalk-v0"):
-        assert rule_baselines.make("thesis", gym.make(env_id)).rollback_ankle_work == 0.0
+        assert "roll_back_ankle_work" not in rule_baselines.make("thesis", gym.make(env_id)).extensions
+
+
+def test_study_success_rates_tell_a_walking_rule_from_a_passive_one():
+    """rule_baselines.study success: the thesis rule walks CompassGaitWalk's first two seeds, the passive one falls
+    on level ground."""
+    from rule_baselines.study import success_rates
+
+    env_ids = ["biped_envs/CompassGaitWalk-v0"]
+    assert success_rates("thesis", env_ids, {}, range(2)) == [1.0]
+    assert success_rates("passive", env_ids, {}, range(2)) == [0.0]
+
+
+def test_study_falls_names_the_fall_and_what_came_before_it():
+    """rule_baselines.study falls: the passive walker on level MuJoCo ground falls in its first step; the analytic
+    env, which has no MuJoCo walker to read pushes from, is refused."""
+    from rule_baselines.study import fall_contexts
+
+    outcomes = fall_contexts("biped_envs/FootedWalkerWalk-v0", "passive", {}, range(1), 1.0, 2.0)
+    (outcome, count), = outcomes.items()
+    assert count == 1 and outcome.split(" after ")[1] in ("walking", "heel strike")
+    with pytest.raises(ValueError, match="MuJoCo"):
+        fall_contexts("biped_envs/CompassGaitRecover-v0", "thesis", {}, range(1), 1.0, 2.0)
+
+
+def test_study_friction_ratios_are_inside_the_coulomb_cone():
+    """rule_baselines.study friction: |F_x| / μ F_y of fast-moving loaded MuJoCo feet — the landings of the passive
+    walker's first step — lies in (0, 1]: MuJoCo's friction cone bounds it, and a foot counts only while loaded."""
+    from rule_baselines.study import friction_ratios
+
+    ratios = friction_ratios("passive", "biped_envs/FootedWalkerWalk-v0", range(100, 101))
+    assert ratios.size > 0 and ratios.min() > 0.0 and ratios.max() <= 1.0 + 1e-6
