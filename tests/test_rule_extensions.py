@@ -13,7 +13,7 @@ import rule_baselines
 from biped_envs.evaluation import episode_actor
 from rule_baselines.base import WALKER_KINDS
 from rule_baselines.knee_thesis import IDLE, LIFT
-from rule_baselines.push_off import ankle_torque_inside_foot
+from rule_baselines.push_off import ankle_torque_inside_foot, weight_shift_torque
 from rule_baselines.thesis import EXTENSIONS, default_extensions
 
 N_OBS = {"analytic": 8, "footed": 8, "knee": 12, "torso": 14}
@@ -259,8 +259,9 @@ def test_re_step_lifts_the_front_foot_out_of_a_stance_narrower_than_the_toe():
     assert state[3] == LIFT and action[0] != 0.0 and action[2] != 0.0
     assert off.memory_size == 3  # impact settling's memory only: no stage
     action, _ = off.predict(obs, episode_start=np.array([True]))
-    on.view.load(obs)
     assert action[0] == 0.0 and action[1] > 0.0 and action[2] == 0.0
+    shift = leg_torques(off, obs)[1]
+    assert shift == pytest.approx(weight_shift_torque(off.view), rel=1e-12)  # off.view loaded with obs
     assert thesis("knee").initial_memory()[3] == IDLE
 
 
