@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from biped_envs.models.params import check_range
+from biped_envs.models.params import check_integer, check_pair, check_range
 from biped_envs.models.rewards import (
     K_CTRL_WEIGHT,
     K_ENERGY_WEIGHT,
@@ -79,9 +79,13 @@ def uniform_draws(generators: Sequence[np.random.Generator], low: float, high: f
 
 def validated_gait_state(init_state) -> np.ndarray:
     """A start state ``(θ_st, θ_sw, θ̇_st, θ̇_sw)`` as a float array, or a ValueError saying what is wrong."""
-    state = np.asarray(init_state, dtype=np.float64)
-    if state.shape != (4,) or not np.all(np.isfinite(state)):
-        raise ValueError(f"init_state must be 4 finite numbers (θ_st, θ_sw, θ̇_st, θ̇_sw), got {init_state!r}")
+    try:
+        state = np.asarray(init_state)
+    except ValueError:  # a ragged nesting
+        state = np.asarray(None)
+    if state.dtype.kind not in "iuf" or state.shape != (4,) or not np.all(np.isfinite(state)):
+        raise ValueError(f"init_state must be 4 finite real numbers (θ_st, θ_sw, θ̇_st, θ̇_sw), got {init_state!r}")
+    state = state.astype(np.float64)
     if np.any(np.abs(state[:2]) >= math.pi / 2):
         raise ValueError(f"init_state leg angles must lie in (-π/2, π/2), got {state[:2]}")
     return state
@@ -133,8 +137,7 @@ class Task:
     weight_length: float = field(default=1.0, repr=False)  # m_total · g · L, set by the env (J)
 
     def __post_init__(self) -> None:
-        if isinstance(self.min_steps, bool) or int(self.min_steps) != self.min_steps or self.min_steps < 0:
-            raise ValueError(f"min_steps must be an integer >= 0, got {self.min_steps!r}")
+        self.min_steps = check_integer("min_steps", self.min_steps, 0)
         self.healthy_reward = check_range("healthy_reward", self.healthy_reward, -1e3, 1e3)
         self.ctrl_cost_weight = check_range("ctrl_cost_weight", self.ctrl_cost_weight, 0.0, 1e3)
         self.energy_cost_weight = check_range("energy_cost_weight", self.energy_cost_weight, 0.0, 1e3)
@@ -280,10 +283,7 @@ class StartTask(LevelGroundTask):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        low, high = self.stance_half_angle_range
-        low = check_range("stance_half_angle_range[0]", low, 0.02, 0.6)
-        high = check_range("stance_half_angle_range[1]", high, low, 0.6)
-        self.stance_half_angle_range = (low, high)
+        self.stance_half_angle_range = check_pair("stance_half_angle_range", self.stance_half_angle_range, 0.02, 0.6)
 
     def sample_start(self, rng: Rng) -> Start:
         generators, single = _generators(rng)
@@ -313,10 +313,7 @@ class RecoverTask(LevelGroundTask):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        low, high = self.push_force_range
-        low = check_range("push_force_range[0]", low, 0.0, 1e4)
-        high = check_range("push_force_range[1]", high, low, 1e4)
-        self.push_force_range = (low, high)
+        self.push_force_range = check_pair("push_force_range", self.push_force_range, 0.0, 1e4)
         self.push_duration = check_range("push_duration", self.push_duration, 0.0, 10.0, low_open=True)
         self.push_interval = check_range("push_interval", self.push_interval, 0.0, 1e4, low_open=True)
         self.stop_probability = check_range("stop_probability", self.stop_probability, 0.0, 1.0)

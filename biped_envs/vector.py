@@ -15,6 +15,7 @@ the physics batched as above, then the task's methods and ``walker_info`` on arr
 
 from __future__ import annotations
 
+import os
 import sys
 from functools import partial
 from typing import Any
@@ -24,20 +25,26 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from biped_envs.envs.arguments import checked_action
 from biped_envs.envs.compass_gait import (
     _FALL_REASONS,
     _PHASE_NAMES,
     MAX_SUBSTEP,
+    OBS_DBETA,
+    OBS_DTH_ST,
     CompassGaitEnv,
+    diverge,
     info_from_outputs,
     start_arrays,
+    validated_start_state,
     walker_info,
 )
 from biped_envs.models import batch as bt
 from biped_envs.models import walker as wk
 from biped_envs.models.batch import HIP_X, N_OBS, N_READOUT, step_walkers, walker_readout
 from biped_envs.models.compass_gait import N_INPUT, U_HIP, U_PUSH_X, U_TRAILING_ANKLE, WORK
-from biped_envs.tasks import Start, StepOutcome, Task, validated_gait_state
+from biped_envs.models.params import check_integer
+from biped_envs.tasks import Start, StepOutcome, Task
 
 
 class CompassGaitVectorEnv(VectorEnv):
@@ -87,13 +94,15 @@ class CompassGaitVectorEnv(VectorEnv):
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.SAME_STEP}
 
     def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None, render_mode: str | None = None,
-                 **env_kwargs: Any) -> None:
-        if isinstance(num_envs, bool) or int(num_envs) != num_envs or num_envs < 1:
-            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-        if max_episode_steps is not None and (isinstance(max_episode_steps, bool)
-                                              or int(max_episode_steps) != max_episode_steps
-                                              or max_episode_steps < 1):
-            raise ValueError(f"max_episode_steps must be None or an integer >= 1, got {max_episode_steps!r}")
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.SAME_STEP, **env_kwargs: Any) -> None:
+        num_envs = check_integer("num_envs", num_envs, 1)
+        _check_memory(num_envs)
+        if max_episode_steps is not None:
+            max_episode_steps = check_integer("max_episode_steps", max_episode_steps, 1)
+        modes = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
+        if autoreset_mode not in modes and autoreset_mode not in [m.value for m in modes]:
+            raise ValueError(f"autoreset_mode must be one of {[m.value for m in modes]}, got {autoreset_mode!r}")
+        self.autoreset_mode = AutoresetMode(autoreset_mode)
         if render_mode is not None:
             raise ValueError("CompassGaitVectorEnv does not render: render a single env from gym.make, "
                              f"got render_mode={render_mode!r}")
@@ -106,7 +115,8 @@ class CompassGaitVectorEnv(VectorEnv):
         self.task = self._template.task
         self.params = self._template.params
         self.dt = self._template.dt
-        self.metadata = {**self.metadata, "render_fps": self._template.metadata["render_fps"]}
+        self.metadata = {**self.metadata, "render_fps": self._template.metadata["render_fps"],
+                         "autoreset_mode": self.autoreset_mode}
 
         self.single_action_space = self._template.action_space
         self.single_observation_space = self._template.observation_space
@@ -117,6 +127,9 @@ class CompassGaitVectorEnv(VectorEnv):
         self._p = self.params.as_array()
         self._torque_scale = self._template._torque_scale
         self._states = np.zeros((n, wk.N_WALKER))
+        self._states_before = np.zeros((n, wk.N_WALKER))  # at the start of the step, for a row that diverges
+        self._max_rate = self._template._max_rate
+        self._to_reset = np.zeros(n, dtype=bool)  # next-step autoreset: the envs whose episode the last step ended
         self._inputs = np.zeros((n, N_INPUT))
         self._readouts = np.zeros((n, N_READOUT))
         self._time = np.zeros(n)
@@ -150,6 +163,7 @@ class CompassGaitVectorEnv(VectorEnv):
             if seeds[i] is not None or self._rngs[i] is None:
                 self._rngs[i], _ = seeding.np_random(seeds[i])
         self._reset_envs(envs, self._template._init_state if init_state is None else init_state)
+        self._to_reset[envs] = False
         # The envs not reset report nothing (zeros, None labels, under a False mask), as SyncVectorEnv's do.
         outputs = bt.new_outputs(n, np.zeros)
         self._outputs(envs, False, outputs, self._actions, self.task.kernel_coefficients())
@@ -162,12 +176,20 @@ class CompassGaitVectorEnv(VectorEnv):
     def step(self, actions):
         if not self._has_reset:
             raise RuntimeError("call reset() before step()")
-        actions = np.asarray(actions)
+        shape = (self.num_envs, 3)
+        actions = np.asarray(actions) if isinstance(actions, np.ndarray) else checked_action(actions, shape)
+        if actions.shape != shape:  # never reshaped: a (3, n) array would mix the envs' actions
+            raise ValueError(f"Action dimension mismatch. Expected {shape}, found {actions.shape}")
         if actions.dtype not in (np.float32, np.float64):
-            actions = actions.astype(np.float64)
-        if not bt.clip_actions(actions.reshape(self.num_envs, 3), self._actions):
+            actions = checked_action(actions, shape)
+        if not bt.clip_actions(actions, self._actions):
             raise ValueError("actions must be finite")
         actions, states, task = self._actions, self._states, self.task
+        # Next-step autoreset: the envs the last step ended start their next episode instead of stepping (their
+        # draws first, as SyncVectorEnv's reset() makes them); the batch steps them along, and they are put back.
+        restarted = np.flatnonzero(self._to_reset)
+        restart = self._reset_envs(restarted, self._template._init_state) if restarted.size else None
+        np.copyto(self._states_before, states)
         push = task.push_force(self._time, self._rngs)  # at the time the step starts
         self._time += self.dt
         self._elapsed_steps += 1
@@ -184,6 +206,8 @@ class CompassGaitVectorEnv(VectorEnv):
         # (Task's own stop_at_heel_strike draws nothing and stops nothing: Passive, Walk and Start skip this.)
         stops = type(task).stop_at_heel_strike is not Task.stop_at_heel_strike
         F, B, I, _ = bt.columns(outputs)
+        if restart is not None:
+            B[bt.B_HEEL_STRIKE, restarted] = False  # their step does not count
         struck = np.flatnonzero(B[bt.B_HEEL_STRIKE] & (I[bt.I_MODE] == wk.SINGLE)) if stops else ()
         if len(struck):
             stopped = struck[task.stop_at_heel_strike([self._rngs[i] for i in struck])]
@@ -193,13 +217,28 @@ class CompassGaitVectorEnv(VectorEnv):
                 observations[i] = self._readouts[i, :N_OBS]
             if stopped.size:
                 self._outputs(stopped, True, outputs, actions, coefficients)
+        self._diverge(observations, outputs, actions, coefficients, restarted)
+        if restart is not None:
+            bt.start_envs(restarted, *restart, self._states, self._inputs, self._readouts, observations, self._time,
+                          self._start_x, self._p)
+            self._elapsed_steps[restarted] = 0
+            self._outputs(restarted, False, outputs, actions, coefficients)
+            F[bt.F_REWARD, restarted] = 0.0
+            B[bt.B_TERMINATED, restarted] = False
         rewards, terminated = F[bt.F_REWARD], B[bt.B_TERMINATED]
         truncated = (self._elapsed_steps >= self.max_episode_steps if self.max_episode_steps is not None
                      else np.zeros(self.num_envs, dtype=bool))
-        ended = np.flatnonzero(terminated | truncated)
+        if self.autoreset_mode == AutoresetMode.NEXT_STEP:
+            np.logical_or(terminated, truncated, out=self._to_reset)
+            ended = restarted
+        else:
+            ended = np.flatnonzero(terminated | truncated)
         if not ended.size:
             info = info_from_outputs(outputs, self._term_names(coefficients), self._labels.of(outputs))
             return observations, rewards, terminated, truncated, _masked(info, self._everywhere)
+        if self.autoreset_mode == AutoresetMode.NEXT_STEP:
+            return observations, rewards, terminated, truncated, self._infos_without_terms(ended, outputs,
+                                                                                           coefficients)
         infos = self._autoreset(ended, observations, outputs, coefficients)
         return observations, rewards, terminated, truncated, infos
 
@@ -232,10 +271,10 @@ class CompassGaitVectorEnv(VectorEnv):
     def _validated_init_states(self, init_state, envs: np.ndarray) -> np.ndarray:
         """``init_state`` (``(4,)`` for all, or ``(num_envs, 4)``) as the rows of ``envs``, validated as the single
         env validates one."""
-        states = np.asarray(init_state, dtype=np.float64)
+        states = np.asarray(init_state)
         if states.ndim == 2 and states.shape[0] == self.num_envs:
-            return np.array([validated_gait_state(row) for row in states[envs]])
-        return np.broadcast_to(validated_gait_state(states), (envs.size, 4))
+            return np.array([validated_start_state(row, self.params) for row in states[envs]])
+        return np.broadcast_to(validated_start_state(init_state, self.params), (envs.size, 4))
 
     def _term_names(self, coefficients: np.ndarray | None) -> tuple[str, ...]:
         """The names of the reward terms in the outputs, under the task's ``coefficients`` of this step."""
@@ -243,9 +282,9 @@ class CompassGaitVectorEnv(VectorEnv):
             return self.task.kernel_term_names()
         return self._generic_terms
 
-    def _reset_envs(self, envs: np.ndarray, init_state, observations: np.ndarray | None = None) -> None:
+    def _reset_envs(self, envs: np.ndarray, init_state, observations: np.ndarray | None = None) -> tuple:
         """Start new episodes in ``envs`` (what ``CompassGaitEnv.reset`` does, for those rows), their first
-        observations into ``observations`` (n × ``N_OBS``) if given."""
+        observations into ``observations`` (n × ``N_OBS``) if given. Returns the start (``start_arrays``)."""
         rngs = [self._rngs[i] for i in envs]
         if init_state is not None:
             start = Start(gait_state=self._validated_init_states(init_state, envs))
@@ -258,6 +297,26 @@ class CompassGaitVectorEnv(VectorEnv):
                       self._time, self._start_x, self._p)
         self.task.reset_disturbances(rngs, envs=None if envs.size == self.num_envs else envs)
         self._elapsed_steps[envs] = 0
+        return gait, half_angle, from_gait
+
+    def _diverge(self, observations: np.ndarray, outputs, actions: np.ndarray, coefficients,
+                 restarted: np.ndarray) -> None:
+        """``CompassGaitEnv.step``'s divergence test on every row: a row whose reward is not finite or whose rates
+        left ``rates_limit`` goes back to its state before the step, fallen with reason ``"diverged"``. One
+        reduction over the rates when no row diverged (nearly always)."""
+        rewards, rates, limit = outputs[0][bt.F_REWARD], observations[:, OBS_DTH_ST:OBS_DBETA + 1], self._max_rate
+        if np.abs(rates).max() <= limit and np.isfinite(rewards.sum()):
+            return
+        rates = np.abs(rates[:, [0, 1, OBS_DBETA - OBS_DTH_ST]])
+        bad = np.flatnonzero(~(rates.max(axis=1) <= limit) | ~np.isfinite(rewards[:self.num_envs]))
+        bad = np.setdiff1d(bad, restarted, assume_unique=True)
+        if not bad.size:
+            return
+        for i in bad:
+            diverge(self._states[i], self._states_before[i])
+            walker_readout(self._states[i], self._inputs[i], self._p, self._readouts[i])
+            observations[i] = self._readouts[i, :N_OBS]
+        self._outputs(bad, True, outputs, actions, coefficients)
 
     def _autoreset(self, ended: np.ndarray, observations: np.ndarray, outputs, coefficients) -> dict[str, Any]:
         """Same-step autoreset of the envs ``ended``: terminal observation and info into ``final_obs`` and
@@ -273,15 +332,23 @@ class CompassGaitVectorEnv(VectorEnv):
         final_info = _masked(info_from_outputs(terminal, terms, (phase, fall_reason)), ended_mask)
         self._reset_envs(ended, self._template._init_state, observations)
         self._outputs(ended, False, outputs, self._actions, coefficients)  # reward terms 0 there
-        info = info_from_outputs(outputs, terms, self._labels.of(outputs))
-        infos = _masked(info, self._everywhere)
-        for name in terms:  # the reset info has no reward terms
-            if ended.size < n:
-                infos["_reward_" + name] = ~ended_mask
-            else:
-                del infos["reward_" + name], infos["_reward_" + name]
+        infos = self._infos_without_terms(ended, outputs, coefficients)
         infos["final_obs"], infos["_final_obs"] = final_obs, ended_mask
         infos["final_info"], infos["_final_info"] = final_info, ended_mask.copy()
+        return infos
+
+    def _infos_without_terms(self, reset: np.ndarray, outputs, coefficients) -> dict[str, Any]:
+        """The infos of ``outputs`` where the envs ``reset`` carry their reset info, which has no reward terms (their
+        ``_reward_<term>`` masks are False; no such key when every env was reset), as SyncVectorEnv merges them."""
+        terms = self._term_names(coefficients)
+        infos = _masked(info_from_outputs(outputs, terms, self._labels.of(outputs)), self._everywhere)
+        stepped = np.ones(self.num_envs, dtype=bool)
+        stepped[reset] = False
+        for name in terms:
+            if reset.size < self.num_envs:
+                infos["_reward_" + name] = stepped
+            else:
+                del infos["reward_" + name], infos["_reward_" + name]
         return infos
 
     # --- outputs -----------------------------------------------------------------------------------------------
@@ -347,6 +414,21 @@ _GENERIC_FLOATS = {"x_position": bt.F_X_POSITION, "x_velocity": bt.F_X_VELOCITY,
                    "zmp": bt.F_ZMP, "positive_work": bt.F_POSITIVE_WORK, "cot": bt.F_COT}
 _GENERIC_BOOLS = {"heel_strike": bt.B_HEEL_STRIKE, "zmp_in_support": bt.B_ZMP_IN_SUPPORT, "slip": bt.B_SLIP,
                   "fallen": bt.B_FALLEN, "is_success": bt.B_SUCCESS}
+
+
+def _check_memory(num_envs: int) -> None:
+    """A ValueError up front if the arrays of ``num_envs`` envs exceed this machine's memory."""
+    per_env = (2 * wk.N_WALKER + N_INPUT + N_READOUT + 10) * 8  # states (and their copy), inputs, readouts, rest
+    # the recycled step and terminal sets, and the infos' masks and labels a step builds
+    per_env += (_Recycled.KEEP * 2) * sum(a.nbytes for a in _step_arrays(1)) + 64 * 8
+    need = num_envs * per_env
+    try:
+        have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):  # not a POSIX system: no bound known
+        return
+    if need > have:
+        raise ValueError(f"num_envs={num_envs} would need about {need / 2**30:.3g} GiB for the batch's arrays "
+                         f"({per_env} bytes an env); this machine has {have / 2**30:.3g} GiB")
 
 
 def _step_arrays(n: int) -> tuple[np.ndarray, ...]:

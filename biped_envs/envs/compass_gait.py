@@ -14,7 +14,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from biped_envs.envs.rendering import WalkerRenderer
+from biped_envs.envs.arguments import check_image_size, check_task_kwargs, checked_action, rate_limit
+from biped_envs.envs.rendering import SCREEN_HEIGHT, SCREEN_WIDTH, WalkerRenderer
 from biped_envs.models import walker as wk
 from biped_envs.models import batch as bt
 from biped_envs.models.batch import HIP_VX, HIP_X, N_OBS, N_READOUT, ZMP, ZMP_IN_SUPPORT, walker_readout
@@ -29,6 +30,7 @@ from biped_envs.models.compass_gait import (
     WORK,
 )
 from biped_envs.models.params import CompassGaitParams, check_range
+from biped_envs.models.integrator import n_substeps
 from biped_envs.tasks import EpisodeSummary, Start, StepOutcome, Task, make_task, validated_gait_state
 
 # The RK8 substep: 0.01 s keeps the energy error near 1e-13 per step (docs/physics.md); shorter control steps use
@@ -38,6 +40,8 @@ PHASE_NAMES = ("single", "double", "double", "single")
 # Object arrays, so that indexing with a walker's code gives its string and with a batch of codes an array of them.
 _PHASE_NAMES = np.array(PHASE_NAMES, dtype=object)
 _FALL_REASONS = np.array(wk.FALL_REASONS, dtype=object)
+# The rates in the observation (θ̇_st, θ̇_sw, β̇), which a step that diverged leaves beyond ``rates_limit``.
+OBS_DTH_ST, OBS_DTH_SW, OBS_DBETA = 2, 3, 5
 
 
 def start_arrays(start: Start) -> tuple[np.ndarray, np.ndarray, bool]:
@@ -65,6 +69,38 @@ def initial_walker_state(start: Start) -> np.ndarray:
     else:
         single = np.ndim(start.rest_half_angle) == 0
     return state[0] if single else state
+
+
+def validated_start_state(init_state, params: CompassGaitParams) -> np.ndarray:
+    """``tasks.validated_gait_state`` of ``init_state``, refusing too the one start the walker cannot be simulated
+    from: standing at rest on both feet (both rates zero, θ_sw = −θ_st) with the ankles together. The two-foot
+    statics (``compass_gait.rest_reactions``) divide by L sin(θ_st − θ_sw) = −L sin 2θ_st, which is zero there
+    (θ_st = 0; or it underflows): the load cannot be shared between two feet at one point. Every other state a
+    validated gait state can hold is a single-support state (or a stance with the feet apart) that the kernels
+    integrate (tests/test_validation.py tries a grid of them, feet together and crossed, rates zero and tiny)."""
+    state = validated_gait_state(init_state)
+    theta, rates_zero = state[0], state[2] == 0.0 and state[3] == 0.0
+    if rates_zero and state[1] == -theta and not abs(params.leg_length * math.sin(2.0 * theta)) > 0.0:
+        raise ValueError("init_state stands at rest on both feet (zero rates, θ_sw = −θ_st) with the feet together: "
+                         f"θ_st must be non-zero (the feet apart), got {init_state!r}")
+    return state
+
+
+def rates_limit(dt: float) -> float:
+    """The largest leg or foot rate (rad/s) that a control step ``dt`` resolves (``arguments.rate_limit`` of its
+    RK8 substep): a step that ends faster has diverged."""
+    return rate_limit(dt / n_substeps.py_func(dt, MAX_SUBSTEP))
+
+
+def diverge(state: np.ndarray, before: np.ndarray) -> None:
+    """Put the walker array ``state`` back to ``before`` (its state when the step began), fallen with reason
+    ``"diverged"``: the step that left the physical states ends the episode where the walker last was, as the
+    integrator does when its own numbers stop being finite (``integrator.integrate_prepared``). Scored as a fall in
+    place: no progress, no work."""
+    state[:] = before
+    state[wk.MODE] = wk.FALLEN
+    state[wk.FALL_REASON] = wk.FELL_DIVERGED
+    state[wk.HEEL_STRUCK] = state[wk.SLIPPED] = 0.0
 
 
 def _columns(array: np.ndarray):
@@ -241,7 +277,9 @@ class CompassGaitEnv(gym.Env):
                  hip_mass: float = 10.0, leg_mass: float = 5.0, leg_length: float = 1.0, leg_com: float = 0.5,
                  gravity: float = 9.81, foot_length: float = 0.30, ankle_from_heel: float | None = None,
                  friction: float = 0.8, dt: float = 0.01, max_hip_torque: float = 30.0,
-                 max_ankle_torque: float = 30.0, render_mode: str | None = None, **task_kwargs: Any) -> None:
+                 max_ankle_torque: float = 30.0, render_mode: str | None = None, width: int = SCREEN_WIDTH,
+                 height: int = SCREEN_HEIGHT, **task_kwargs: Any) -> None:
+        check_task_kwargs(type(self), task, task_kwargs)
         self.task = task if isinstance(task, Task) else make_task(task, **task_kwargs)
         if isinstance(task, Task) and task_kwargs:
             raise ValueError(f"task_kwargs {sorted(task_kwargs)} given with a Task instance: set them on the task")
@@ -253,11 +291,13 @@ class CompassGaitEnv(gym.Env):
         self.dt = check_range("dt", dt, 0.0, 0.1, low_open=True)
         hip_limit = check_range("max_hip_torque", max_hip_torque, 0.0, 1e4)
         ankle_limit = check_range("max_ankle_torque", max_ankle_torque, 0.0, 1e4)
-        self._init_state = None if init_state is None else validated_gait_state(init_state)
+        self._init_state = None if init_state is None else validated_start_state(init_state, self.params)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, "
                              f"got {render_mode!r}")
         self.render_mode = render_mode
+        self.width, self.height = check_image_size(width, height)
+        self._max_rate = rates_limit(self.dt)
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
 
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
@@ -266,6 +306,7 @@ class CompassGaitEnv(gym.Env):
         self._u = np.zeros(N_INPUT)
         self._torque_scale = np.array([hip_limit, ankle_limit, ankle_limit])
         self._state = wk.new_walker_state()
+        self._state_before = self._state.copy()
         self._readout = np.zeros(N_READOUT)
         self._time = 0.0
         self._start_x = 0.0
@@ -276,7 +317,7 @@ class CompassGaitEnv(gym.Env):
         super().reset(seed=seed)
         init_state = self._init_state
         if options is not None and options.get("init_state") is not None:
-            init_state = validated_gait_state(options["init_state"])
+            init_state = validated_start_state(options["init_state"], self.params)
         start = Start(gait_state=init_state) if init_state is not None else self.task.sample_start(self.np_random)
         self._state = initial_walker_state(start)
         self.task.reset_disturbances(self.np_random)
@@ -292,41 +333,34 @@ class CompassGaitEnv(gym.Env):
         return self._observation(), self._info({})
 
     def step(self, action):
-        action = np.asarray(action, dtype=np.float64).reshape(3)
-        if not np.isfinite(action).all():
-            raise ValueError(f"action must be finite, got {action}")
-        action = action.clip(-1.0, 1.0)
+        action = checked_action(action, (3,))
         s, u = self._state, self._u
         u[U_HIP:U_TRAILING_ANKLE + 1] = action * self._torque_scale
         u[U_PUSH_X] = self.task.push_force(self._time, self.np_random)
         x_before, work_before = self._readout[HIP_X], s[WORK]
+        self._state_before[:] = s
         wk.walker_step(s, u, self._p, self.dt, MAX_SUBSTEP)
         if s[wk.HEEL_STRUCK] and s[wk.MODE] == wk.SINGLE and self.task.stop_at_heel_strike(self.np_random):
             wk.come_to_rest(s)
         self._time += self.dt
         walker_readout(s, u, self._p, self._readout)
-        coefficients = self.task.kernel_coefficients()
-        if coefficients is not None:  # the built-in tasks: the batched env's function
-            reward, info = self._kernel_outputs(coefficients, action, x_before, work_before, True)
-            if self.render_mode == "human":
-                self.render()
-            return self._observation(), reward, info["fallen"], False, info
-        fallen = s[wk.MODE] == wk.FALLEN
-        outcome = StepOutcome(dx=self._readout[HIP_X] - x_before, dt=self.dt, positive_work=s[WORK] - work_before,
-                              action=action, fallen=fallen)
-        terms = self.task.reward_terms(outcome)
-        reward = float(sum(terms.values()))
+        reward, info = self._step_outputs(action, x_before, work_before)
+        r, limit = self._readout, self._max_rate
+        if not (math.isfinite(reward) and -limit <= r[OBS_DTH_ST] <= limit and -limit <= r[OBS_DTH_SW] <= limit
+                and -limit <= r[OBS_DBETA] <= limit):
+            diverge(s, self._state_before)  # this step left the states the integrator resolves
+            walker_readout(s, u, self._p, self._readout)
+            reward, info = self._step_outputs(action, x_before, work_before)
         if self.render_mode == "human":
             self.render()
-        info = self._info(terms)
-        return self._observation(), reward, bool(fallen), False, info
+        return self._observation(), reward, info["fallen"], False, info
 
     def render(self):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' to gym.make")
             return None
         if self._renderer is None:
-            self._renderer = WalkerRenderer(self.render_mode, self.metadata["render_fps"])
+            self._renderer = WalkerRenderer(self.render_mode, self.metadata["render_fps"], self.width, self.height)
         s, L = self._state, self.params.leg_length
         stance_ankle = np.array([s[wk.STANCE_X], 0.0])
         hip = stance_ankle + L * np.array([math.sin(s[TH_ST]), math.cos(s[TH_ST])])
@@ -380,6 +414,19 @@ class CompassGaitEnv(gym.Env):
                            stepped, coefficients, self._p, self.dt, *outputs)
         names = self.task.kernel_term_names() if stepped else ()
         return float(outputs[0][bt.F_REWARD]), info_from_outputs(outputs, names)
+
+    def _step_outputs(self, action, x_before, work_before) -> tuple[float, dict[str, Any]]:
+        """(reward, info) of the step just made, by the kernel (the built-in tasks: the batched env's function) or
+        by the task's methods."""
+        coefficients = self.task.kernel_coefficients()
+        if coefficients is not None:
+            return self._kernel_outputs(coefficients, action, x_before, work_before, True)
+        s = self._state
+        fallen = bool(s[wk.MODE] == wk.FALLEN)
+        outcome = StepOutcome(dx=self._readout[HIP_X] - x_before, dt=self.dt, positive_work=s[WORK] - work_before,
+                              action=action, fallen=fallen)
+        terms = self.task.reward_terms(outcome)
+        return float(sum(terms.values())), self._info(terms)
 
     def _info(self, terms: dict[str, float]) -> dict[str, Any]:
         info = walker_info(self.task, self.params, self._state, self._readout, self._start_x, self._time, terms)

@@ -6,16 +6,16 @@ import math
 
 import numpy as np
 
-SCREEN_WIDTH = 600
+SCREEN_WIDTH = 600  # the default image size (pixels); the envs' ``width`` and ``height`` set others
 SCREEN_HEIGHT = 400
-PIXELS_PER_METRE = 180.0
+PIXELS_PER_METRE = 180.0  # at the default height: the scale follows the height, so a leg spans the same share
 LEG_COLOURS = ((200, 70, 60), (60, 90, 200))  # the two physical legs keep their colours across steps
 
 
 class WalkerRenderer:
     """Renders a planar walker given in slope-frame coordinates; the camera follows the hip."""
 
-    def __init__(self, render_mode: str, fps: int) -> None:
+    def __init__(self, render_mode: str, fps: int, width: int = SCREEN_WIDTH, height: int = SCREEN_HEIGHT) -> None:
         try:
             import pygame
         except ImportError as error:  # pragma: no cover - pygame is a dependency
@@ -23,6 +23,8 @@ class WalkerRenderer:
         self._pygame = pygame
         self.render_mode = render_mode
         self.fps = fps
+        self.width, self.height = width, height
+        self._scale = PIXELS_PER_METRE * height / SCREEN_HEIGHT
         self._screen = None
         self._clock = None
 
@@ -35,12 +37,13 @@ class WalkerRenderer:
             # Drawing on a Surface needs no pygame.init(), which would also open the audio device.
             if self.render_mode == "human":
                 pygame.display.init()
-                self._screen = pygame.display.set_mode((SCREEN_WIDTH, SCREEN_HEIGHT))
+                self._screen = pygame.display.set_mode((self.width, self.height))
             else:
-                self._screen = pygame.Surface((SCREEN_WIDTH, SCREEN_HEIGHT))
+                self._screen = pygame.Surface((self.width, self.height))
         if self._clock is None:
             self._clock = pygame.time.Clock()
-        surface = pygame.Surface((SCREEN_WIDTH, SCREEN_HEIGHT))
+        width, height, scale = self.width, self.height, self._scale
+        surface = pygame.Surface((width, height))
         surface.fill((255, 255, 255))
         cos_g, sin_g = math.cos(slope), math.sin(slope)
         centre = hip.copy()
@@ -50,9 +53,9 @@ class WalkerRenderer:
             rel = point - centre
             wx = rel[0] * cos_g + rel[1] * sin_g
             wy = -rel[0] * sin_g + rel[1] * cos_g
-            return int(SCREEN_WIDTH / 2 + PIXELS_PER_METRE * wx), int(SCREEN_HEIGHT * 0.35 - PIXELS_PER_METRE * wy)
+            return int(width / 2 + scale * wx), int(height * 0.35 - scale * wy)
 
-        span = SCREEN_WIDTH / PIXELS_PER_METRE
+        span = width / scale
         ground = [np.array([centre[0] - span, 0.0]), np.array([centre[0] + span, 0.0])]
         pygame.draw.line(surface, (90, 90, 90), to_screen(ground[0]), to_screen(ground[1]), 3)
         for tick in np.arange(math.floor(centre[0] - span), centre[0] + span, 0.5):

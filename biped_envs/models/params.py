@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -23,20 +24,60 @@ COS_SLOPE = 11
 N_PARAMS = 12
 
 
+def real_number(name: str, value) -> float:
+    """``value`` as a float if it is a real number (int, float or a numpy scalar or 0-d array of either; not a
+    bool, a string or a complex), else a ValueError naming the parameter."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name} must be a real number, got {value!r}")
+    return float(value)
+
+
+def _interval(low, high, low_open: bool, high_open: bool) -> str:
+    return f"{'(' if low_open else '['}{low}, {high}{')' if high_open else ']'}"
+
+
 def check_range(name: str, value: float, low: float, high: float, *, low_open: bool = False,
                 high_open: bool = False) -> float:
-    """Return ``value`` as a float or raise a ValueError naming the parameter and its allowed range."""
+    """Return ``value`` as a float or raise a ValueError naming the parameter and its allowed range (real numbers
+    only: ``real_number``)."""
     try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a real number, got {value!r}") from None
+        value = real_number(name, value)
+    except ValueError:
+        raise ValueError(f"{name} must be a real number in {_interval(low, high, low_open, high_open)}, "
+                         f"got {value!r}") from None
     below = value <= low if low_open else value < low
     above = value >= high if high_open else value > high
     if not math.isfinite(value) or below or above:
-        left = "(" if low_open else "["
-        right = ")" if high_open else "]"
-        raise ValueError(f"{name} must lie in {left}{low}, {high}{right}, got {value!r}")
+        raise ValueError(f"{name} must lie in {_interval(low, high, low_open, high_open)}, got {value!r}")
     return value
+
+
+def check_integer(name: str, value, low: int, high: int | None = None) -> int:
+    """Return ``value`` as an int if it is a whole number (an int, or a float or numpy scalar with an integer
+    value; not a bool) in ``[low, high]`` (``high`` None: no upper bound), else a ValueError naming the parameter
+    and its range."""
+    where = f"[{low}, {'inf' if high is None else high}]"
+    try:
+        number = real_number(name, value)
+    except ValueError:
+        number = math.nan
+    if not math.isfinite(number) or number != int(number):
+        raise ValueError(f"{name} must be an integer in {where}, got {value!r}")
+    number = int(value) if isinstance(value, (int, np.integer)) else int(number)
+    if number < low or (high is not None and number > high):
+        raise ValueError(f"{name} must be an integer in {where}, got {value!r}")
+    return number
+
+
+def check_pair(name: str, value, low: float, high: float) -> tuple[float, float]:
+    """A ``(low, high)`` pair of real numbers with ``low <= first <= second <= high``, else a ValueError naming the
+    parameter."""
+    if isinstance(value, (str, bytes)) or not isinstance(value, (tuple, list, np.ndarray)) or len(value) != 2:
+        raise ValueError(f"{name} must be a pair (low, high) with {low} <= low <= high <= {high}, got {value!r}")
+    first = check_range(f"{name}[0]", value[0], low, high)
+    return first, check_range(f"{name}[1]", value[1], first, high)
 
 
 @dataclass(frozen=True)
@@ -128,10 +169,8 @@ class RimlessWheelParams:
     _array: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        if isinstance(self.spokes, bool) or int(self.spokes) != self.spokes or not 3 <= self.spokes <= 1000:
-            raise ValueError(f"spokes must be an integer in [3, 1000], got {self.spokes!r}")
         set_ = object.__setattr__
-        set_(self, "spokes", int(self.spokes))
+        set_(self, "spokes", check_integer("spokes", self.spokes, 3, 1000))
         set_(self, "leg_length", check_range("leg_length", self.leg_length, 0.0, 100.0, low_open=True))
         set_(self, "gravity", check_range("gravity", self.gravity, 0.0, 1e3, low_open=True))
         set_(self, "slope", check_range("slope", self.slope, -math.pi / 4, math.pi / 4))

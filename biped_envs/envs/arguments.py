@@ -1,0 +1,79 @@
+"""What the envs accept, checked in one place: keyword arguments, actions, render sizes and divergence.
+
+Every env validates its numbers with ``biped_envs.models.params`` (``check_range``, ``check_integer``,
+``check_pair``: real numbers only, a ``ValueError`` naming the parameter and its range); this module adds what is
+common to the env classes: the names each family accepts (``accepted_kwargs``, which ``docs/kwargs.md`` lists,
+``python scripts/kwargs_doc.py``), the action check (``checked_action``), the image size and the test for a state
+that has stopped being a solution of the dynamics (``unresolved_rates``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import math
+
+import numpy as np
+
+from biped_envs.models.params import check_integer
+from biped_envs.tasks import TASKS
+
+#: Task fields that are not parameters: the name, the slope the env's ``slope`` sets, the weight the env sets.
+_TASK_INTERNAL = ("name", "default_slope", "weight_length")
+#: Largest rendered image side (pixels): MuJoCo's offscreen buffer and pygame's surfaces are allocated whole.
+MAX_IMAGE_SIDE = 16384
+#: A rate at which a leg turns more than half a revolution within one integrator substep is not resolved by it:
+#: the stages sample the leg's trigonometry below twice per turn, so the state that comes out is no solution of the
+#: dynamics (a walker's rates are a few rad/s; the analytic walker's RK8 substep is at most 0.01 s, MuJoCo's
+#: timestep 0.002 s).
+MAX_TURN_PER_SUBSTEP = math.pi
+
+
+def task_parameters(task: str) -> tuple[str, ...]:
+    """The keyword arguments of the task ``task`` (the fields of its ``biped_envs.tasks`` class)."""
+    return tuple(f.name for f in dataclasses.fields(TASKS[task]) if f.init and f.name not in _TASK_INTERNAL)
+
+
+def env_parameters(env_class: type) -> tuple[str, ...]:
+    """The named keyword arguments of ``env_class.__init__`` (without ``**task_kwargs``)."""
+    signature = inspect.signature(env_class.__init__)
+    return tuple(name for name, p in signature.parameters.items()
+                 if name != "self" and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY))
+
+
+def check_task_kwargs(env_class: type, task, task_kwargs: dict) -> None:
+    """A ``TypeError`` naming what ``env_class`` accepts if ``task_kwargs`` (its ``**task_kwargs``) holds a name
+    that is no parameter of the task ``task`` (a name; a ``Task`` instance takes none)."""
+    known = task_parameters(task) if isinstance(task, str) and task in TASKS else ()
+    unknown = sorted(set(task_kwargs) - set(known))
+    if unknown:
+        raise TypeError(f"{env_class.__name__} got unexpected keyword argument(s) {unknown}; it accepts "
+                        f"{list(env_parameters(env_class))} and, for task {task!r}, {list(known)}")
+
+
+def check_image_size(width, height) -> tuple[int, int]:
+    """``(width, height)`` of rendered images, integers in [1, ``MAX_IMAGE_SIDE``]."""
+    return check_integer("width", width, 1, MAX_IMAGE_SIDE), check_integer("height", height, 1, MAX_IMAGE_SIDE)
+
+
+def checked_action(action, shape: tuple[int, ...]) -> np.ndarray:
+    """``action`` as a float64 array of exactly ``shape``, clipped to [-1, 1]; a ``ValueError`` for another shape
+    (Gymnasium's "Action dimension mismatch", as its MuJoCo envs word it), a complex, non-numeric or non-finite
+    action. Finite values beyond ±1 saturate, however large."""
+    try:
+        array = np.asarray(action)
+    except ValueError:  # a ragged nesting
+        array = np.asarray(action, dtype=object)
+    if array.shape != shape:
+        raise ValueError(f"Action dimension mismatch. Expected {shape}, found {array.shape}")
+    if array.dtype.kind not in "iuf":
+        raise ValueError(f"action must be real numbers (an array of shape {shape}), got dtype {array.dtype}")
+    array = array.astype(np.float64)
+    if not np.isfinite(array).all():
+        raise ValueError(f"action must be finite, got {action}")
+    return array.clip(-1.0, 1.0)
+
+
+def rate_limit(substep: float) -> float:
+    """The largest rate (rad/s) an integrator substep of ``substep`` s resolves (``MAX_TURN_PER_SUBSTEP``)."""
+    return MAX_TURN_PER_SUBSTEP / substep
