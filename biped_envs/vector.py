@@ -177,10 +177,9 @@ class CompassGaitVectorEnv(VectorEnv):
         if not self._has_reset:
             raise RuntimeError("call reset() before step()")
         shape = (self.num_envs, 3)
-        actions = np.asarray(actions) if isinstance(actions, np.ndarray) else checked_action(actions, shape)
-        if actions.shape != shape:  # never reshaped: a (3, n) array would mix the envs' actions
-            raise ValueError(f"Action dimension mismatch. Expected {shape}, found {actions.shape}")
-        if actions.dtype not in (np.float32, np.float64):
+        # Never reshaped (a (3, n) array would mix the envs' actions); float arrays go to the kernel as they are.
+        if not (isinstance(actions, np.ndarray) and actions.shape == shape
+                and actions.dtype in (np.float32, np.float64)):
             actions = checked_action(actions, shape)
         if not bt.clip_actions(actions, self._actions):
             raise ValueError("actions must be finite")

@@ -9,7 +9,7 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
 import biped_envs  # noqa: F401  (registers the envs)
 from biped_envs.vector import CompassGaitVectorEnv
-from tests.test_vector import _actions, _assert_infos_agree
+from test_vector import _actions, _assert_infos_agree
 
 MODES = [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP]
 

@@ -2,9 +2,9 @@
 
 Every env validates its numbers with ``biped_envs.models.params`` (``check_range``, ``check_integer``,
 ``check_pair``: real numbers only, a ``ValueError`` naming the parameter and its range); this module adds what is
-common to the env classes: the names each family accepts (``accepted_kwargs``, which ``docs/kwargs.md`` lists,
-``python scripts/kwargs_doc.py``), the action check (``checked_action``), the image size and the test for a state
-that has stopped being a solution of the dynamics (``unresolved_rates``).
+common to the env classes: the names each family accepts (``env_parameters``, ``task_parameters``, which
+``docs/kwargs.md`` lists: ``python scripts/kwargs_doc.py``), the action check (``checked_action``), the image size
+and the bound on the rates of a state that is still a solution of the dynamics (``rate_limit``).
 """
 
 from __future__ import annotations

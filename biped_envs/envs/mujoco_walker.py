@@ -17,6 +17,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.envs.mujoco import MujocoEnv
 
+from biped_envs.envs.arguments import check_image_size, check_task_kwargs, checked_action, rate_limit
 from biped_envs.models.params import CompassGaitParams, check_range
 from biped_envs.models.systems import TOE_SLIP_MIN_LOAD
 from biped_envs.mujoco import MujocoWalker, make_params
@@ -144,7 +145,9 @@ class MujocoWalkerEnv(MujocoEnv):
       rear foot of a double support may rise on its toe: that is the push-off), or the centre of pressure stays
       outside the support polygon for more than ``ZMP_GRACE_TIME`` = 0.02 s (the compass twin's couples against
       its virtual foot);
-    - ``"diverged"``: the state is not finite or MuJoCo's solver reported a bad acceleration.
+    - ``"diverged"``: the state is not finite, a hinge turns more than half a revolution per MuJoCo timestep (the
+      root faster than that many leg lengths a second), or MuJoCo's solver reported a bad acceleration; that step
+      returns the observation and ``info`` of the last state before it.
     A foot leaving the ground is physics here, not a fall: ``"lift_off"`` never occurs. Truncated by ``TimeLimit``
     (``max_episode_steps`` of the registration).
 
@@ -196,6 +199,8 @@ class MujocoWalkerEnv(MujocoEnv):
                  height: int = 480, **task_kwargs: Any) -> None:
         if walker not in WALKERS:
             raise ValueError(f"walker must be one of {list(WALKERS)}, got {walker!r}")
+        check_task_kwargs(type(self), task, task_kwargs)
+        width, height = check_image_size(width, height)
         self.task = task if isinstance(task, Task) else make_task(task, **task_kwargs)
         if isinstance(task, Task) and task_kwargs:
             raise ValueError(f"task_kwargs {sorted(task_kwargs)} given with a Task instance: set them on the task")
@@ -279,11 +284,28 @@ class MujocoWalkerEnv(MujocoEnv):
         self._slip_friction = SLIP_FRICTION_FRACTION * self.params.friction
         self._zmp_grace_steps = max(1, math.ceil(ZMP_GRACE_TIME / self._control_dt - 1e-9))
         self._impact_grace_steps = max(1, math.ceil(IMPACT_GRACE_TIME / self._control_dt - 1e-9))
-        # Views into MjData, fetched once: each attribute access through the bindings costs about a microsecond.
+        self._torque_limit_list = self._torque_limits.tolist()
+        # A divergence (``_diverged``): hinge rates (rad/s) and root speeds (m/s) MuJoCo's timestep resolves.
+        self._max_rate = rate_limit(self._timestep)
+        self._max_speed = self._max_rate * self.walker_params.leg_length
+        self._bind_views()
+
+    def _bind_views(self) -> None:
+        """Views into MjData, fetched once: each attribute access through the bindings costs about a microsecond.
+        Fetched again for a copy (``__setstate__``): a pickled or deep-copied view is an array of its own."""
         d = self.data
         self._qpos, self._qvel, self._geom_xpos = d.qpos, d.qvel, d.geom_xpos
         self._bad_acceleration = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
-        self._torque_limit_list = self._torque_limits.tolist()
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        for name in ("_qpos", "_qvel", "_geom_xpos", "_bad_acceleration"):
+            del state[name]
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._bind_views()
 
     def _reset_bookkeeping(self) -> None:
         self._time = 0.0
@@ -311,7 +333,9 @@ class MujocoWalkerEnv(MujocoEnv):
         self._pending_init_state = self._init_state
         if options is not None and options.get("init_state") is not None:
             self._pending_init_state = validated_gait_state(options["init_state"])
-        return super().reset(seed=seed, options=options)
+        observation, info = super().reset(seed=seed, options=options)
+        self._last = observation.copy(), info
+        return observation, info
 
     def reset_model(self) -> np.ndarray:
         init_state = self._pending_init_state
@@ -330,10 +354,7 @@ class MujocoWalkerEnv(MujocoEnv):
         return self._info({})
 
     def step(self, action):
-        values = np.asarray(action, dtype=np.float64).reshape(self.action_space.shape).tolist()
-        if not math.isfinite(sum(values)):
-            raise ValueError(f"action must be finite, got {action}")
-        clipped = [-1.0 if v < -1.0 else (1.0 if v > 1.0 else v) for v in values]
+        clipped = checked_action(action, self.action_space.shape).tolist()
         torques = [a * limit for a, limit in zip(clipped, self._torque_limit_list)]
         w, dt = self.walker, self._control_dt
         if w.has_torso:
@@ -346,6 +367,8 @@ class MujocoWalkerEnv(MujocoEnv):
         x_before = self._hip_x()
         was_on_ground = self._on_ground
         w.step()
+        if self._diverged():
+            return self._diverged_step(np.array(clipped), dt)
         self._time += dt
         self._work += w.step_positive_work
         self._heel_struck = w.heel_strike
@@ -359,7 +382,7 @@ class MujocoWalkerEnv(MujocoEnv):
         self._read_contacts()
         observation = self._observation()
         if not self._fall_reason:
-            self._fall_reason = self._fall(was_on_ground, observation)
+            self._fall_reason = self._fall(was_on_ground)
         fallen = bool(self._fall_reason)
         outcome = StepOutcome(dx=self._hip_x() - x_before, dt=dt, positive_work=w.step_positive_work,
                               action=np.array(clipped), fallen=fallen)
@@ -367,7 +390,35 @@ class MujocoWalkerEnv(MujocoEnv):
         reward = float(sum(terms.values()))
         if self.render_mode == "human":
             self.render()
-        return observation, reward, fallen, False, self._info(terms)
+        info = self._info(terms)
+        self._last = observation, info
+        return observation, reward, fallen, False, info
+
+    def _diverged(self) -> bool:
+        """The step left the states MuJoCo's timestep resolves: a position or rate is not finite, a hinge turns
+        faster than ``arguments.rate_limit`` of the timestep (the root faster than that many leg lengths a
+        second), or MuJoCo's solver reported a bad acceleration."""
+        v = self._qvel.tolist()
+        if not math.isfinite(sum(self._qpos.tolist()) + sum(v)) or self._bad_acceleration.number:
+            return True
+        return max(abs(v[0]), abs(v[1])) > self._max_speed or max(map(abs, v[2:])) > self._max_rate
+
+    def _diverged_step(self, action: np.ndarray, dt: float):
+        """The step that diverged: it ends the episode where the walker last was (the observation and info of the
+        last step or the reset, fallen with reason ``"diverged"``), scored as a fall in place: no progress, no
+        work. MuJoCo's data stays as the step left it, until the reset."""
+        observation, info = self._last
+        self._time += dt
+        self._fall_reason = "diverged"
+        self._heel_struck = self._slipped = False
+        terms = self.task.reward_terms(StepOutcome(dx=0.0, dt=dt, positive_work=0.0, action=action, fallen=True))
+        summary = EpisodeSummary(fallen=True, steps_taken=info["steps_taken"], at_rest=False,
+                                 distance=info["distance"], duration=self._time)
+        info = {**info, "heel_strike": False, "slip": False, "fallen": True, "fall_reason": "diverged",
+                **{"reward_" + name: float(value) for name, value in terms.items()},
+                "is_success": bool(self.task.is_success(summary))}
+        self._last = observation, info
+        return observation.copy(), float(sum(terms.values())), True, False, info
 
     def close(self) -> None:
         super().close()
@@ -438,12 +489,9 @@ class MujocoWalkerEnv(MujocoEnv):
             values += (q[tq] + q[jq], v[tv] + v[jv])
         return np.array(values)
 
-    def _fall(self, was_on_ground: tuple[bool, bool], observation: np.ndarray) -> str:
+    def _fall(self, was_on_ground: tuple[bool, bool]) -> str:
         """The fall reason after a step, ``""`` if the walker is still up (class docstring, Episode End)."""
         w = self.walker
-        # The observation holds every angle and rate: a NaN or inf anywhere in the state reaches its sum.
-        if not math.isfinite(sum(observation.tolist()) + self._q[0] + self._q[1]) or self._bad_acceleration.number:
-            return "diverged"
         for geom, radius in self._hip_geoms:
             if self._geom_xpos[geom, 2] - radius < HIP_GROUND_CLEARANCE:
                 return "hip_ground"

@@ -200,6 +200,16 @@ class MujocoWalker:
         self._servo_lead = 2.0 / SWING_FOOT_SERVO_FREQUENCY + 0.5 * self.dt
         self._camera = m.camera("track").id
 
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state["_renderer"] = None  # an OpenGL context: a copy makes its own when it renders
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        # A pickled or deep-copied view of MjData is an array of its own: fetch the views of the copy's data again.
+        self.__dict__.update(state)
+        self._index_model()
+
     def set_slope(self, slope: float) -> None:
         """Tilt gravity for a slope γ (rad): ``g (sin γ, 0, -cos γ)`` in the slope frame. The camera tilts with
         it, so images show true vertical up and the ground running downhill."""

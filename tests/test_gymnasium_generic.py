@@ -1,0 +1,146 @@
+"""Gymnasium's own generic env tests, pointed at every ``biped_envs/`` ID.
+
+Adapted from Gymnasium's repository (Farama-Foundation/Gymnasium at 3f0476a8c, MIT licence):
+``tests/envs/test_envs.py::test_pickle_env`` and ``tests/envs/test_action_dim_check.py``
+(``test_mujoco_action_dimensions``, ``test_box_actions_out_of_bound``), with its ``all_testing_env_specs`` replaced
+by the suite's IDs; plus the deep copy that Gymnasium's vector and wrapper utilities make of an env.
+"""
+
+import copy
+import pickle
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import data_equivalence
+
+import biped_envs  # noqa: F401  (registers the envs)
+
+ALL_IDS = sorted(spec.id for spec in gym.registry.values() if spec.id.startswith("biped_envs/"))
+OOB_VALUE = 100
+
+
+@pytest.mark.parametrize("env_id", ALL_IDS)
+def test_pickle_env(env_id):
+    env = gym.make(env_id)
+    action = env.action_space.sample()
+
+    env_reset = env.reset(seed=123)
+    env_step = env.step(action)
+
+    pickled_env = pickle.loads(pickle.dumps(env))
+    pickle_reset = pickled_env.reset(seed=123)
+    pickle_step = pickled_env.step(action)
+
+    assert data_equivalence(env_reset, pickle_reset)
+    assert data_equivalence(env_step, pickle_step)
+
+    env.close()
+    pickled_env.close()
+
+
+@pytest.mark.parametrize("env_id", [i for i in ALL_IDS if "Walker" in i])
+def test_a_deep_copy_of_a_mujoco_env_walks_on_its_own_data(env_id):
+    """A copy's cached views of MjData are its own: it moves as the original does, and stepping it leaves the
+    original where it was."""
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    twin = copy.deepcopy(env)
+    actions = np.random.default_rng(0).uniform(-0.3, 0.3, (30, env.action_space.shape[0]))
+    for action in actions:
+        mine, theirs = env.step(action), twin.step(action)
+        assert data_equivalence(mine, theirs, exact=True)
+    assert mine[4]["x_position"] != 0.0
+    before = env.unwrapped.data.qpos.copy()
+    for action in actions:
+        twin.step(action)
+    assert np.array_equal(env.unwrapped.data.qpos, before)
+
+
+@pytest.mark.parametrize("env_id", ALL_IDS)
+def test_action_dimensions(env_id):
+    """Test that for all environments, mis-dimensioned actions, an error is raised.
+
+    Types of mis-dimensioned actions:
+     * Too few actions
+     * Too many actions
+     * Too few dimensions
+     * Too many dimensions
+     * Incorrect shape
+    """
+    env = gym.make(env_id)
+    env.reset()
+
+    # Too few actions
+    with pytest.raises(ValueError, match="Action dimension mismatch"):
+        env.step(env.action_space.sample()[1:])
+
+    # Too many actions
+    with pytest.raises(ValueError, match="Action dimension mismatch"):
+        env.step(np.append(env.action_space.sample(), 0))
+
+    # Too few dimensions
+    with pytest.raises(ValueError, match="Action dimension mismatch"):
+        env.step(0.1)
+
+    # Too many dimensions
+    with pytest.raises(ValueError, match="Action dimension mismatch"):
+        env.step(np.expand_dims(env.action_space.sample(), 0))
+
+    # Incorrect shape
+    with pytest.raises(ValueError, match="Action dimension mismatch"):
+        env.step(np.expand_dims(env.action_space.sample(), 1))
+
+    # Nested lists are shapes too, and a complex action is no torque (this suite's addition)
+    with pytest.raises(ValueError, match="Action dimension mismatch"):
+        env.step([env.action_space.sample().tolist()])
+    with pytest.raises(ValueError, match="real numbers"):
+        env.step(env.action_space.sample() + 1j)
+
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", ALL_IDS)
+def test_box_actions_out_of_bound(env_id):
+    """Test out of bound actions in Box action_space.
+
+    Environments with Box actions spaces perform clipping inside `step`.
+    The expected behaviour is that an action `out-of-bound` has the same effect
+    of an action with value exactly at the upper (or lower) bound.
+    (This suite's addition: ``OOB_VALUE`` 1e308 too, finite however large.)
+    """
+    env = gym.make(env_id)
+    env.reset(seed=42)
+
+    oob_env = gym.make(env_id, disable_env_checker=True)
+    oob_env.reset(seed=42)
+
+    dtype = np.float64
+    upper_bounds = env.action_space.high.astype(dtype)
+    lower_bounds = env.action_space.low.astype(dtype)
+
+    for i, (is_upper_bound, is_lower_bound) in enumerate(
+        zip(env.action_space.bounded_above, env.action_space.bounded_below, strict=True)
+    ):
+        oob_value = OOB_VALUE if i % 2 == 0 else 1e308
+        if is_upper_bound:
+            obs, _, _, _, _ = env.step(upper_bounds)
+            oob_action = upper_bounds.copy()
+            oob_action[i] += np.asarray(oob_value, dtype=dtype)
+
+            assert oob_action[i] > upper_bounds[i]
+            oob_obs, _, _, _, _ = oob_env.step(oob_action)
+
+            assert np.all(obs == oob_obs)
+
+        if is_lower_bound:
+            obs, _, _, _, _ = env.step(lower_bounds)
+            oob_action = lower_bounds.copy()
+            oob_action[i] -= np.asarray(oob_value, dtype=dtype)
+
+            assert oob_action[i] < lower_bounds[i]
+            oob_obs, _, _, _, _ = oob_env.step(oob_action)
+
+            assert np.all(obs == oob_obs)
+
+    env.close()
