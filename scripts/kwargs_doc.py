@@ -27,9 +27,6 @@ from biped_envs.mujoco.models import PARAMS_BY_KIND
 from biped_envs.tasks import TASKS
 
 DOC = Path(__file__).resolve().parent.parent / "docs" / "kwargs.md"
-# The MuJoCo env's physical keywords: a walker takes those of its kind only.
-_MUJOCO_PHYSICAL = {name for names in mw.PHYSICAL_PARAMETERS.values() for name in names} | set(
-    mw.COMPASS_VIRTUAL_FOOT)
 
 
 def _default(env_class: type, name: str) -> str:
@@ -75,7 +72,7 @@ def render() -> str:
         "MuJoCo's gravity is fixed at 9.81 m/s² (`biped_envs.mujoco.walker.GRAVITY`): these envs take no `gravity`.",
         "",
     ]
-    general = [name for name in env_parameters(mw.MujocoWalkerEnv) if name not in _MUJOCO_PHYSICAL]
+    general = [name for name in env_parameters(mw.MujocoWalkerEnv) if name not in mw.PHYSICAL_KWARGS]
     lines += ["| argument (every walker) | default |", "| --- | --- |",
               *(f"| `{name}` | {_default(mw.MujocoWalkerEnv, name)} |" for name in general), ""]
     lines += ["| walker | IDs | physical parameters (default) |", "| --- | --- | --- |"]

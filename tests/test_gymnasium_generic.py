@@ -144,3 +144,14 @@ def test_box_actions_out_of_bound(env_id):
             assert np.all(obs == oob_obs)
 
     env.close()
+
+
+@pytest.mark.parametrize("make", [lambda: gym.make("biped_envs/CompassGaitWalk-v0"),
+                                  lambda: gym.make_vec("biped_envs/CompassGaitWalk-v0", num_envs=2)])
+def test_a_copy_of_an_analytic_env_keeps_its_parameter_array_read_only(make):
+    """numba compiles every kernel anew (minutes) for a writable parameter array: a pickled or deep-copied env's
+    array stays read-only and is its parameters' own."""
+    env = make()
+    for twin in (pickle.loads(pickle.dumps(env)), copy.deepcopy(env)):
+        array = twin.unwrapped._p
+        assert not array.flags.writeable and array is twin.unwrapped.params.as_array()

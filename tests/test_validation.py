@@ -33,16 +33,18 @@ ANALYTIC_CASES = [("biped_envs/CompassGaitRecover-v0", name) for name in
                   _numeric(env_parameters(CompassGaitEnv) + task_parameters("Recover"))]
 MUJOCO_CASES = [(f"biped_envs/{kind.capitalize()}WalkerRecover-v0", name) for kind in mw.WALKERS for name in
                 _numeric([n for n in env_parameters(mw.MujocoWalkerEnv)
-                          if n not in set().union(*mw.PHYSICAL_PARAMETERS.values(), mw.COMPASS_VIRTUAL_FOOT)
-                          or n in mw.PHYSICAL_PARAMETERS[kind]])]
+                          if n not in mw.PHYSICAL_KWARGS or n in mw.PHYSICAL_PARAMETERS[kind]])]
 
 
-@pytest.mark.parametrize("env_id, name", ANALYTIC_CASES + MUJOCO_CASES)
-@pytest.mark.parametrize("value", NOT_REAL, ids=repr)
+def _takes_none(env_id: str, name: str) -> bool:
+    """None is this argument's default: the task's slope, the middle of the foot, the MuJoCo walker's own value."""
+    return name in ("slope", "ankle_from_heel") or "Walker" in env_id and name in mw.PHYSICAL_KWARGS
+
+
+@pytest.mark.parametrize("env_id, name, value", [
+    (env_id, name, value) for env_id, name in ANALYTIC_CASES + MUJOCO_CASES for value in NOT_REAL
+    if not (value is None and _takes_none(env_id, name))])
 def test_every_number_must_be_a_real_number(env_id, name, value):
-    if value is None and name in ("slope", "ankle_from_heel") or value is None and "Walker" in env_id and name in \
-            set().union(*mw.PHYSICAL_PARAMETERS.values()):
-        pytest.skip("None is this argument's default (the task's slope, the middle of the foot, the walker's own)")
     with pytest.raises(ValueError, match=name):
         gym.make(env_id, **{name: value})
 
@@ -115,7 +117,7 @@ def test_standing_with_the_feet_together_is_refused_single_and_batched(state):
     # With a leg length at which L sin 2θ underflows, a θ that is not zero is together too.
     with pytest.raises(ValueError, match="feet together"):
         gym.make("biped_envs/CompassGaitWalk-v0", leg_length=1e-300, leg_com=5e-301, foot_length=0.0,
-                 init_state=[-1e-20, 1e-20, 0.0, 0.0])
+                 init_state=[-1e-30, 1e-30, 0.0, 0.0])
 
 
 @pytest.mark.parametrize("state", [[0.1, 0.2, 0.3], "abcd", [[0.1, 0.2], [0.3]], [0.1, 0.2, 0.3, 1j],

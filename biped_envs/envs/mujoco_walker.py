@@ -32,6 +32,8 @@ TASKS_NEEDING_FEET = ("Start",)
 #: takes the virtual foot (``foot_length``, ``ankle_from_heel``) that bounds its ground couples.
 PHYSICAL_PARAMETERS = {kind: tuple(f.name for f in dataclasses.fields(PARAMS_BY_KIND[kind])) for kind in WALKERS}
 COMPASS_VIRTUAL_FOOT = ("foot_length", "ankle_from_heel")
+#: Every physical keyword of the class: a walker takes those of its kind (and the compass its virtual foot) only.
+PHYSICAL_KWARGS = frozenset(COMPASS_VIRTUAL_FOOT).union(*PHYSICAL_PARAMETERS.values())
 
 # Observation layout beyond CompassGaitEnv's first 8 entries.
 OBS_STANCE_KNEE, OBS_SWING_KNEE, OBS_DSTANCE_KNEE, OBS_DSWING_KNEE = 8, 9, 10, 11
@@ -408,6 +410,7 @@ class MujocoWalkerEnv(MujocoEnv):
         last step or the reset, fallen with reason ``"diverged"``), scored as a fall in place: no progress, no
         work. MuJoCo's data stays as the step left it, until the reset."""
         observation, info = self._last
+        info = {**info, "post_impact_state": info["post_impact_state"].copy()}  # a new info, as every step's
         self._time += dt
         self._fall_reason = "diverged"
         self._heel_struck = self._slipped = False

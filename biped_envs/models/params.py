@@ -80,6 +80,13 @@ def check_pair(name: str, value, low: float, high: float) -> tuple[float, float]
     return first, check_range(f"{name}[1]", value[1], first, high)
 
 
+def _read_only_again(self, state: dict) -> None:
+    """``__setstate__`` of the parameter classes: an unpickled or deep-copied array is writable, and numba compiles
+    every kernel anew for a writable array (minutes); the copy's array is made read-only as the original's."""
+    self.__dict__.update(state)
+    self._array.flags.writeable = False
+
+
 @dataclass(frozen=True)
 class CompassGaitParams:
     """The compass gait of thesis ch. 3.4 with massless flat feet (ch. 4–6).
@@ -145,6 +152,8 @@ class CompassGaitParams:
         """The parameters as the read-only float array the kernels index with the constants of this module."""
         return self._array
 
+    __setstate__ = _read_only_again
+
     def as_dict(self) -> dict[str, float]:
         values = asdict(self)
         values.pop("_array")
@@ -178,6 +187,8 @@ class RimlessWheelParams:
         array.flags.writeable = False
         set_(self, "_array", array)
 
+    __setstate__ = _read_only_again
+
     @property
     def half_spoke_angle(self) -> float:
         """π/n: the stance spoke's angle from the normal at each impact."""
@@ -200,6 +211,8 @@ class SimplestWalkerParams:
         array = np.array([self.slope])
         array.flags.writeable = False
         object.__setattr__(self, "_array", array)
+
+    __setstate__ = _read_only_again
 
     def as_array(self) -> np.ndarray:
         return self._array
