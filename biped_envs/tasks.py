@@ -84,7 +84,7 @@ def validated_gait_state(init_state) -> np.ndarray:
     except ValueError:  # a ragged nesting
         state = np.asarray(None)
     if state.dtype.kind not in "iuf" or state.shape != (4,) or not np.all(np.isfinite(state)):
-        raise ValueError(f"init_state must be 4 finite real numbers (θ_st, θ_sw, θ̇_st, θ̇_sw), got {init_state!r}")
+        raise ValueError(f"init_state must be 4 finite numbers (θ_st, θ_sw, θ̇_st, θ̇_sw), got {init_state!r}")
     state = state.astype(np.float64)
     if np.any(np.abs(state[:2]) >= math.pi / 2):
         raise ValueError(f"init_state leg angles must lie in (-π/2, π/2), got {state[:2]}")

@@ -155,3 +155,22 @@ def test_a_copy_of_an_analytic_env_keeps_its_parameter_array_read_only(make):
     for twin in (pickle.loads(pickle.dumps(env)), copy.deepcopy(env)):
         array = twin.unwrapped._p
         assert not array.flags.writeable and array is twin.unwrapped.params.as_array()
+
+
+def test_rl_zoo_trains_and_enjoys_with_the_readme_commands(tmp_path):
+    """The README's RL Zoo commands, shortened: train with the project's hyperparameter file, then enjoy."""
+    pytest.importorskip("rl_zoo3")
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    common = ["--algo", "ppo", "--env", "biped_envs/CompassGaitWalk-v0", "-f", str(tmp_path)]
+    train = [sys.executable, "-m", "rl_zoo3.train", *common, "--gym-packages", "biped_envs", "-conf",
+             "agents/hyperparams/ppo.yml", "-n", "256", "--eval-freq", "-1",
+             "--hyperparams", "n_envs:2", "n_steps:64", "batch_size:64", "n_epochs:1"]
+    subprocess.run(train, cwd=root, check=True, capture_output=True, timeout=600)
+    assert (tmp_path / "ppo" / "biped_envs-CompassGaitWalk-v0_1" / "biped_envs-CompassGaitWalk-v0.zip").exists()
+    enjoy = [sys.executable, "-m", "rl_zoo3.enjoy", *common, "--gym-packages", "biped_envs", "--exp-id", "0", "-n",
+             "50", "--no-render"]
+    subprocess.run(enjoy, cwd=root, check=True, capture_output=True, timeout=600)
