@@ -237,7 +237,7 @@ def test_a_fast_foot_far_inside_its_friction_cone_is_not_a_slip():
     from biped_envs.mujoco.walker import FootContact
 
     env = make("biped_envs/FootedWalkerWalk-v0")
-    obs, _ = env.reset(seed=0)
+    env.reset(seed=0)
     base = env.unwrapped
     base._steps_since_heel_strike = 100
     weight = base.walker_params.total_mass * 9.81
@@ -245,7 +245,7 @@ def test_a_fast_foot_far_inside_its_friction_cone_is_not_a_slip():
     for ratio, reason in ((0.25, ""), (1.0, "slip")):
         foot = FootContact(True, weight, ratio * 0.8 * weight, 0.0, 0.3, (-0.1, 0.1))
         base._contacts = (foot, air)
-        assert base._fall((True, True), obs) == reason
+        assert base._fall((True, True)) == reason
 
 
 def test_a_full_stop_puts_the_walker_at_rest_on_both_feet_where_it_struck():

@@ -82,8 +82,8 @@ def validated_start_state(init_state, params: CompassGaitParams) -> np.ndarray:
     theta, rates_zero = state[0], state[2] == 0.0 and state[3] == 0.0
     # The kernel's determinant L (sin θ_st cos θ_sw − cos θ_st sin θ_sw) at θ_sw = −θ_st, in its rounding.
     if rates_zero and state[1] == -theta and params.leg_length * (2.0 * (math.sin(theta) * math.cos(theta))) == 0.0:
-        raise ValueError("init_state stands at rest on both feet (zero rates, θ_sw = −θ_st) with the feet together: "
-                         f"θ_st must be non-zero (the feet apart), got {init_state!r}")
+        raise ValueError("init_state stands at rest on both feet (zero rates, θ_sw = −θ_st) with the feet "
+                         f"together: θ_st must be non-zero (the feet apart), got {init_state!r}")
     return state
 
 
