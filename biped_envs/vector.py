@@ -56,7 +56,12 @@ class CompassGaitVectorEnv(VectorEnv):
     spaces, rewards, ``info`` keys and episode end are those of the single env (see its docstring), batched.
 
     ## Autoreset
-    ``metadata["autoreset_mode"]`` is ``AutoresetMode.SAME_STEP``: an env whose episode ends (terminated, or
+    ``autoreset_mode`` (``metadata["autoreset_mode"]``) is ``AutoresetMode.SAME_STEP`` by default, or
+    ``AutoresetMode.NEXT_STEP`` (``gym.make_vec(id, num_envs=n, autoreset_mode="NextStep")``), each entry for entry
+    what ``SyncVectorEnv`` returns in that mode. Next step, Gymnasium's default (its vector wrappers such as
+    ``NormalizeObservation`` need it): the step that ends an episode returns its terminal observation and info, and
+    the env's next ``step`` resets it instead of stepping (the first observation of the new episode, reward 0,
+    neither end, the reset info). Same step: an env whose episode ends (terminated, or
     truncated at ``max_episode_steps``) is reset inside that same ``step``. The step returns its terminal reward,
     ``terminated`` and ``truncated``, but the first observation of its next episode; the terminal observation is in
     ``infos["final_obs"]`` (an object array, ``None`` for the envs that did not end) and the terminal info in
@@ -86,12 +91,13 @@ class CompassGaitVectorEnv(VectorEnv):
     |-----------|---------|-------------|
     | ``num_envs`` | 1 | number of walkers |
     | ``max_episode_steps`` | ``None`` | truncation, as ``TimeLimit`` (``make_vec`` passes the registration's) |
+    | ``autoreset_mode`` | ``AutoresetMode.SAME_STEP`` | or ``AutoresetMode.NEXT_STEP`` (or their values) |
     | ``**env_kwargs`` | | every argument of ``CompassGaitEnv`` (``task``, physics, ``dt``, task parameters) |
 
     Rendering is the single env's; here ``render_mode`` must be ``None``.
     """
 
-    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.SAME_STEP}
+    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.SAME_STEP}  # the default; see autoreset_mode
 
     def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None, render_mode: str | None = None,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.SAME_STEP, **env_kwargs: Any) -> None:

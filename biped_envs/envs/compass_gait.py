@@ -249,7 +249,9 @@ class CompassGaitEnv(gym.Env):
     ## Episode End
     Terminated when the walker falls: the hip reaches the ground, a stance foot lifts off, a contact leaves its
     friction cone (|F_x| > μ F_y), the centre of pressure would leave a foot (the ankle torque cannot be held), or
-    the state stops being finite; ``info["fall_reason"]`` says which. Truncated by ``TimeLimit``
+    the state stops being a solution of the dynamics (``"diverged"``: not finite, or a rate beyond half a turn per
+    RK8 substep, or a reward that is not finite; that step returns the state the walker was in when it began);
+    ``info["fall_reason"]`` says which. Every step's observation and reward are finite. Truncated by ``TimeLimit``
     (``max_episode_steps`` of the registration).
 
     ## Arguments
@@ -266,6 +268,7 @@ class CompassGaitEnv(gym.Env):
     | ``dt`` | 0.01 | control step (s) |
     | ``max_hip_torque`` / ``max_ankle_torque`` | 30 / 30 | N·m |
     | ``render_mode`` | ``None`` | ``"rgb_array"`` or ``"human"`` |
+    | ``width`` / ``height`` | 600 / 400 | rendered image size (pixels) |
     | ``**task_kwargs`` | | the task's parameters (``target_speed``, ``push_force_range``, reward weights, ...) |
 
     ## Version History

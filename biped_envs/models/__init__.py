@@ -16,7 +16,8 @@ the cache was built from and clears the cache of this directory, and of the chec
 
 Compiling every kernel from an empty cache takes minutes; ``python -m biped_envs._compile`` (which the README's
 set-up runs) does it ahead and marks the cache complete. Until it has, importing the package prints one line
-saying that the first use of each env compiles its kernels, and about how long that takes.
+saying that the first use of each analytic env compiles its kernels, and about how long that takes (the MuJoCo
+envs call none).
 """
 
 from __future__ import annotations
@@ -86,6 +87,6 @@ def mark_kernels_compiled() -> None:
 #: Whether the cache held every kernel of these sources when the package was imported.
 KERNELS_COMPILED = _invalidate_stale_kernel_cache()
 if not KERNELS_COMPILED:
-    print("biped_envs: the numba kernels are not all compiled yet; the first use of each env compiles its own "
-          "(a few minutes in all on 2 cores, cached afterwards). `python -m biped_envs._compile` does it ahead.",
+    print("biped_envs: the numba kernels are not all compiled yet; the first use of each analytic env compiles its "
+          "own (a few minutes in all on 2 cores, cached afterwards). `python -m biped_envs._compile` does it ahead.",
           file=sys.stderr)
