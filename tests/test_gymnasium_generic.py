@@ -1,7 +1,8 @@
 """Gymnasium's own generic env tests, pointed at every ``biped_envs/`` ID.
 
 Adapted from Gymnasium's repository (Farama-Foundation/Gymnasium at 3f0476a8c, MIT licence):
-``tests/envs/test_envs.py::test_pickle_env`` and ``tests/envs/test_action_dim_check.py``
+``tests/envs/test_envs.py`` (``test_pickle_env``, ``test_env_determinism_rollout``) and
+``tests/envs/test_action_dim_check.py``
 (``test_mujoco_action_dimensions``, ``test_box_actions_out_of_bound``), with its ``all_testing_env_specs`` replaced
 by the suite's IDs; plus the deep copy that Gymnasium's vector and wrapper utilities make of an env.
 """
@@ -37,6 +38,54 @@ def test_pickle_env(env_id):
 
     env.close()
     pickled_env.close()
+
+
+SEED = 0
+NUM_STEPS = 50
+
+
+@pytest.mark.parametrize("env_id", ALL_IDS)
+def test_env_determinism_rollout(env_id):
+    """Run a rollout with two environments and assert equality.
+
+    This test run a rollout of NUM_STEPS steps with two environments
+    initialized with the same seed and assert that:
+
+    - observation after first reset are the same
+    - same actions are sampled by the two envs
+    - observations are contained in the observation space
+    - obs, rew, done and info are equals between the two envs
+    """
+    env_1 = gym.make(env_id, disable_env_checker=True)
+    env_2 = gym.make(env_id, disable_env_checker=True)
+
+    initial_obs_1, initial_info_1 = env_1.reset(seed=SEED)
+    initial_obs_2, initial_info_2 = env_2.reset(seed=SEED)
+    assert data_equivalence(initial_obs_1, initial_obs_2, exact=True)
+
+    env_1.action_space.seed(SEED)
+
+    for time_step in range(NUM_STEPS):
+        # We don't evaluate the determinism of actions
+        action = env_1.action_space.sample()
+
+        obs_1, rew_1, terminated_1, truncated_1, info_1 = env_1.step(action)
+        obs_2, rew_2, terminated_2, truncated_2, info_2 = env_2.step(action)
+
+        assert data_equivalence(obs_1, obs_2, exact=True), f"[{time_step}] obs_1={obs_1}, obs_2={obs_2}"
+        assert env_1.observation_space.contains(obs_1)  # obs_2 verified by previous assertion
+
+        assert rew_1 == rew_2, f"[{time_step}] reward 1={rew_1}, reward 2={rew_2}"
+        assert terminated_1 == terminated_2, f"[{time_step}] done 1={terminated_1}, done 2={terminated_2}"
+        assert truncated_1 == truncated_2, f"[{time_step}] done 1={truncated_1}, done 2={truncated_2}"
+        assert data_equivalence(info_1, info_2, exact=True), f"[{time_step}] info_1={info_1}, info_2={info_2}"
+
+        if terminated_1 or truncated_1:  # terminated_2, truncated_2 verified by previous assertion
+            env_1.reset(seed=SEED)
+            env_2.reset(seed=SEED)
+
+    env_1.close()
+    env_2.close()
 
 
 @pytest.mark.parametrize("env_id", [i for i in ALL_IDS if "Walker" in i])
