@@ -43,8 +43,10 @@ def env_parameters(env_class: type) -> tuple[str, ...]:
 
 def check_task_kwargs(env_class: type, task, task_kwargs: dict) -> None:
     """A ``TypeError`` naming what ``env_class`` accepts if ``task_kwargs`` (its ``**task_kwargs``) holds a name
-    that is no parameter of the task ``task`` (a name; a ``Task`` instance takes none)."""
-    known = task_parameters(task) if isinstance(task, str) and task in TASKS else ()
+    that is no parameter of the task named ``task`` (a ``Task`` instance or an unknown name: the env says so)."""
+    if not (isinstance(task, str) and task in TASKS):
+        return
+    known = task_parameters(task)
     unknown = sorted(set(task_kwargs) - set(known))
     if unknown:
         raise TypeError(f"{env_class.__name__} got unexpected keyword argument(s) {unknown}; it accepts "
