@@ -393,7 +393,7 @@ class MujocoWalkerEnv(MujocoEnv):
         if self.render_mode == "human":
             self.render()
         info = self._info(terms)
-        self._last = observation, info
+        self._last = observation.copy(), info
         return observation, reward, fallen, False, info
 
     def _diverged(self) -> bool:
