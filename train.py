@@ -42,7 +42,8 @@ def demo() -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--env", help="env ID (omit every argument for the demo)")
-    parser.add_argument("--algo", default="ppo")
+    parser.add_argument("--algo", default="ppo", help="ppo, residual_ppo (rule + learned correction) or bc_ppo "
+                        "(PPO warm-started by cloning the rule)")
     parser.add_argument("--timesteps", type=float, default=None, help="default: the YAML's n_timesteps")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--env-kwargs", type=json.loads, default={}, help="JSON dict passed to gym.make")

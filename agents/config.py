@@ -8,8 +8,9 @@ from pathlib import Path
 import yaml
 
 HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
-# Keys of an entry that configure the run rather than the algorithm's constructor.
-RUN_KEYS = ("n_envs", "n_timesteps", "normalize", "policy")
+# Keys of an entry that configure the run rather than the algorithm's constructor (``residual``: agents.residual,
+# ``warm_start``: agents.warm_start).
+RUN_KEYS = ("n_envs", "n_timesteps", "normalize", "policy", "residual", "warm_start")
 
 
 def load_all(algo: str = "ppo") -> dict[str, dict]:

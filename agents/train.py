@@ -32,10 +32,12 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor, VecNormalize
 
 import biped_envs
+from agents import residual, warm_start
 from agents.config import hyperparams_for, split
 from agents.vec_env import SB3VecEnvAdapter
 
-ALGOS = {"ppo": PPO}
+# residual_ppo and bc_ppo are PPO with a rule in the loop: their YAML's ``residual`` / ``warm_start`` entries say how.
+ALGOS = {"ppo": PPO, "residual_ppo": PPO, "bc_ppo": PPO}
 VEC_ENV_CLASSES = {"dummy": DummyVecEnv, "subproc": SubprocVecEnv}
 
 
@@ -121,7 +123,11 @@ class SaveStatsOnBest(BaseCallback):
 
 
 def build_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict, monitor_dir: Path | None,
-                  vec: str, append_monitor: bool = False) -> VecEnv:
+                  vec: str, append_monitor: bool = False, wrapper=None) -> VecEnv:
+    """``wrapper``: ``env -> wrapped env`` applied to every env above its Monitor (residual PPO's)."""
+    if wrapper is not None and vec == "batched":
+        raise ValueError("vec='batched' steps the walkers in one kernel and cannot take a per-env wrapper "
+                         "(residual_ppo): use vec='dummy' or 'subproc'")
     if vec == "batched":  # the native batched analytic walkers (biped_envs.vector), one kernel for all envs
         batched = SB3VecEnvAdapter(gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point",
                                                 **env_kwargs))
@@ -138,7 +144,7 @@ def build_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict, monitor
     return make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs,
                         monitor_dir=None if monitor_dir is None else str(monitor_dir),
                         monitor_kwargs={"info_keywords": ("is_success",), "override_existing": not append_monitor},
-                        vec_env_cls=VEC_ENV_CLASSES[vec])
+                        wrapper_class=wrapper, vec_env_cls=VEC_ENV_CLASSES[vec])
 
 
 def _check_run_size(total: int, n_envs: int) -> None:
@@ -190,8 +196,10 @@ def train(env_id: str, algo: str = "ppo", timesteps: float | None = None, seed: 
         config_path.write_text(yaml.safe_dump(config, sort_keys=False))
     _check_run_size(total, n_envs)
     run, algo_kwargs = split(hyperparams)
-    venv = build_vec_env(env_id, n_envs, seed, env_kwargs, out / "monitor", vec, append_monitor=resume)
-    eval_env = build_vec_env(env_id, 1, seed + 10_000, env_kwargs, None, "dummy")
+    wrapper = residual.env_wrapper(run)
+    venv = build_vec_env(env_id, n_envs, seed, env_kwargs, out / "monitor", vec, append_monitor=resume,
+                         wrapper=wrapper)
+    eval_env = build_vec_env(env_id, 1, seed + 10_000, env_kwargs, None, "dummy", wrapper=wrapper)
     if vec == "batched":  # EvalCallback syncs VecNormalize through wrappers of the same depth as the training env's
         eval_env = VecMonitor(eval_env)
     checkpoints = out / "checkpoints"
@@ -206,6 +214,11 @@ def train(env_id: str, algo: str = "ppo", timesteps: float | None = None, seed: 
             venv = VecNormalize(venv, gamma=algo_kwargs.get("gamma", 0.99))
         model = ALGOS[algo](run.get("policy", "MlpPolicy"), venv, seed=seed, tensorboard_log=str(out / "tb"),
                             verbose=verbose, **algo_kwargs)
+        # The rule-based learners' starting points: the rule itself (residual), or its clone (warm start).
+        if "residual" in run:
+            residual.start_at_rule(model)
+        if "warm_start" in run:
+            warm_start.pretrain(model, venv, env_id, env_kwargs, run["warm_start"], seed, out)
     if run.get("normalize"):
         eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
     checkpoint = AtomicCheckpointCallback(checkpoint_freq, checkpoints)

@@ -1,0 +1,66 @@
+# PPO warm-started from the rule (agents.warm_start): behaviour cloning on the rule's episodes, then PPO.
+# The RL Zoo's layout as ppo.yml (one top-level key per env ID); `defaults` is merged under every entry.
+# `warm_start`: the rule, the demonstration episodes, the cloning epochs, and DAgger rounds (0: plain cloning).
+defaults: &defaults
+  policy: MlpPolicy
+  n_envs: 8
+  n_timesteps: 1.0e+6
+  normalize: true
+  warm_start: {rule: thesis, episodes: 20, epochs: 30, dagger_rounds: 0}
+  n_steps: 256
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: 1.0e-4     # a lower rate than PPO's: fine-tuning the clone
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  policy_kwargs:
+    net_arch: [64, 64]
+    log_std_init: -2.5      # the clone's exploration noise (cloning fits only the mean)
+
+# Analytic compass gait with feet: cheap steps, so more parallel envs.
+biped_envs/CompassGaitPassive-v0:
+  <<: *defaults
+  n_timesteps: 2.0e+5
+biped_envs/CompassGaitWalk-v0:
+  <<: *defaults
+biped_envs/CompassGaitStart-v0:
+  <<: *defaults
+biped_envs/CompassGaitRecover-v0:
+  <<: *defaults
+
+# MuJoCo walkers.
+biped_envs/CompassWalkerPassive-v0:
+  <<: *defaults
+  n_timesteps: 2.0e+5
+biped_envs/CompassWalkerWalk-v0:
+  <<: *defaults
+biped_envs/CompassWalkerRecover-v0:
+  <<: *defaults
+biped_envs/FootedWalkerWalk-v0:
+  <<: *defaults
+biped_envs/FootedWalkerStart-v0:
+  <<: *defaults
+biped_envs/FootedWalkerRecover-v0:
+  <<: *defaults
+biped_envs/KneeWalkerWalk-v0:
+  <<: *defaults
+  policy_kwargs: {net_arch: [128, 128], log_std_init: -2.5}
+biped_envs/KneeWalkerStart-v0:
+  <<: *defaults
+  policy_kwargs: {net_arch: [128, 128], log_std_init: -2.5}
+biped_envs/KneeWalkerRecover-v0:
+  <<: *defaults
+  policy_kwargs: {net_arch: [128, 128], log_std_init: -2.5}
+biped_envs/TorsoWalkerWalk-v0:
+  <<: *defaults
+  policy_kwargs: {net_arch: [128, 128], log_std_init: -2.5}
+biped_envs/TorsoWalkerStart-v0:
+  <<: *defaults
+  policy_kwargs: {net_arch: [128, 128], log_std_init: -2.5}
+biped_envs/TorsoWalkerRecover-v0:
+  <<: *defaults
+  policy_kwargs: {net_arch: [128, 128], log_std_init: -2.5}
