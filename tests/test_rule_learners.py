@@ -89,7 +89,7 @@ def test_start_at_rule_makes_the_deterministic_correction_zero():
     np.testing.assert_array_equal(actions, np.zeros((16, 3)))
 
 
-def test_settings_are_validated():
+def test_settings_are_validated(tmp_path):
     with pytest.raises(ValueError, match="scale"):
         residual.settings({"scale": 0.0})
     with pytest.raises(ValueError, match="rule"):
@@ -101,8 +101,8 @@ def test_settings_are_validated():
     with pytest.raises(ValueError, match="holdout"):
         warm_start.settings({"holdout": 1.0})
     with pytest.raises(ValueError, match="batched"):
-        train(ENV, algo="residual_ppo", timesteps=64, vec="batched", hyperparams={**hyperparams_for(ENV, "residual_ppo"),
-                                                                                 **TINY})
+        train(ENV, algo="residual_ppo", timesteps=64, vec="batched", out=tmp_path,
+              hyperparams={**hyperparams_for(ENV, "residual_ppo"), **TINY})
 
 
 @pytest.mark.parametrize("algo", ["residual_ppo", "bc_ppo"])
