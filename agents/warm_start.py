@@ -14,15 +14,18 @@
    ``holdout`` fraction of the episodes is held out and its loss reported.
 4. **DAgger** (Ross et al. 2011), ``dagger_rounds`` times: the cloned policy drives ``dagger_episodes`` episodes,
    the rule labels every state it visits (following the learner's trajectory, with its own memory), the labels join
-   the data set and the policy is cloned again.
+   the data set and the policy is cloned again. PPO starts from the clone of the round that succeeds most often on
+   the check episodes (ties: the lowest held-out loss): on these knife-edge gaits a clone's success is not
+   monotone in its imitation loss.
 
-Everything measured goes to ``warm_start.json`` in the run folder: the losses before and after cloning, and the
-cloned policy's success on ``check_episodes`` held-out seeds after each round. The settings are the
-``warm_start`` entry of ``agents/hyperparams/bc_ppo.yml``, saved with the run in ``config.yml``.
+Everything measured goes to ``warm_start.json`` in the run folder: the losses before and after cloning, the
+cloned policy's success on ``check_episodes`` held-out seeds after each round, and the round kept. The settings
+are the ``warm_start`` entry of ``agents/hyperparams/bc_ppo.yml``, saved with the run in ``config.yml``.
 """
 
 from __future__ import annotations
 
+import copy
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -229,6 +232,7 @@ def pretrain(model, venv, env_id: str, env_kwargs: dict, entry: dict | None, see
            "before": losses(model, venv, train_data, gamma), "rounds": []}
     if held_out is not None:
         log["before_held_out"] = losses(model, venv, held_out, gamma)
+    best = None  # (score, round, policy weights) of the best clone so far
     for round_index in range(int(config["dagger_rounds"]) + 1):
         if round_index:
             dagger_first = first + DAGGER_OFFSET + (round_index - 1) * int(config["dagger_episodes"])
@@ -244,6 +248,11 @@ def pretrain(model, venv, env_id: str, env_kwargs: dict, entry: dict | None, see
             check = rollouts(env_id, env_kwargs, config["rule"], check_seeds, actor=ClonedActor(model, venv))
             entry_log["cloned_success"] = float(np.mean(check.successes))
         log["rounds"].append(entry_log)
+        score = (entry_log.get("cloned_success", 0.0), -entry_log.get("held_out", entry_log["train"])["action_mse"])
+        if best is None or score > best[0]:
+            best = (score, round_index, copy.deepcopy(model.policy.state_dict()))
+    model.policy.load_state_dict(best[2])
+    log["kept_round"] = best[1]
     if out is not None:
         Path(out).mkdir(parents=True, exist_ok=True)
         (Path(out) / "warm_start.json").write_text(json.dumps(log, indent=2))

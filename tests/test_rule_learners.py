@@ -134,6 +134,37 @@ def test_cloning_fits_the_rule_on_held_out_states(tmp_path):
     assert np.mean(np.abs(actions - held_out.labels)) < 0.03
 
 
+def test_dagger_rollouts_follow_the_learner_and_are_labelled_by_the_rule():
+    class Zero:
+        def predict(self, observation, state=None, episode_start=None, deterministic=True):
+            return np.zeros(3, dtype=np.float32), None
+
+    data = warm_start.rollouts(ENV, {}, "thesis", [7], actor=Zero())
+    env = gym.make(ENV)
+    rule = rule_baselines.make("thesis", env)  # memoryless on the analytic walker: a label is a function of obs
+    obs, _ = env.reset(seed=7)
+    for t in range(len(data.obs)):
+        np.testing.assert_array_equal(data.obs[t], obs)
+        np.testing.assert_array_equal(data.labels[t], rule.predict(obs)[0])
+        obs, reward, terminated, truncated, _ = env.step(np.zeros(3, dtype=np.float32))
+        assert data.rewards[t] == reward
+    assert terminated or truncated
+
+
+def test_pretrain_keeps_the_best_dagger_round():
+    venv = VecNormalize(make_vec_env(ENV, n_envs=1, seed=0))
+    model = PPO("MlpPolicy", venv, seed=0, policy_kwargs={"log_std_init": -2.5})
+    log = warm_start.pretrain(model, venv, ENV, {}, {"episodes": 2, "holdout": 0.5, "epochs": 2, "dagger_rounds": 1,
+                                                     "dagger_episodes": 1, "check_episodes": 1}, seed=0)
+    rounds = log["rounds"]
+    assert [r["round"] for r in rounds] == [0, 1] and rounds[0]["transitions"] < rounds[1]["transitions"]
+    scores = [(r["cloned_success"], -r["held_out"]["action_mse"]) for r in rounds]
+    assert log["kept_round"] == scores.index(max(scores))
+    held_out = warm_start.rollouts(ENV, {}, "thesis", [warm_start.DEMO_SEED + 1])  # the second demonstration
+    assert warm_start.losses(model, venv, held_out, model.gamma)["action_mse"] == \
+        pytest.approx(rounds[log["kept_round"]]["held_out"]["action_mse"], rel=1e-6)
+
+
 @pytest.fixture(scope="module")
 def tiny_runs(tmp_path_factory):
     root = tmp_path_factory.mktemp("learners")

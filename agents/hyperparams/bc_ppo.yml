@@ -1,12 +1,14 @@
 # PPO warm-started from the rule (agents.warm_start): behaviour cloning on the rule's episodes, then PPO.
 # The RL Zoo's layout as ppo.yml (one top-level key per env ID); `defaults` is merged under every entry.
 # `warm_start`: the rule, the demonstration episodes, the cloning epochs, and DAgger rounds (0: plain cloning).
+# The actor is wider than PPO's: a clone of the thesis rule must be within about 0.01 of its normalised torques in
+# double support (CompassGaitStart, 10 check episodes: [64, 64] 100 epochs 0.2, [256, 256] 0.6).
 defaults: &defaults
   policy: MlpPolicy
   n_envs: 8
   n_timesteps: 1.0e+6
   normalize: true
-  warm_start: {rule: thesis, episodes: 20, epochs: 30, dagger_rounds: 0}
+  warm_start: {rule: thesis, episodes: 20, epochs: 50, dagger_rounds: 2}
   n_steps: 256
   batch_size: 256
   n_epochs: 10
@@ -18,7 +20,7 @@ defaults: &defaults
   vf_coef: 0.5
   max_grad_norm: 0.5
   policy_kwargs:
-    net_arch: [64, 64]
+    net_arch: {pi: [256, 256], vf: [64, 64]}
     log_std_init: -2.5      # the clone's exploration noise (cloning fits only the mean)
 
 # Analytic compass gait with feet: cheap steps, so more parallel envs.
@@ -48,19 +50,19 @@ biped_envs/FootedWalkerRecover-v0:
   <<: *defaults
 biped_envs/KneeWalkerWalk-v0:
   <<: *defaults
-  policy_kwargs: {net_arch: [128, 128], log_std_init: -2.5}
+  policy_kwargs: {net_arch: {pi: [256, 256], vf: [128, 128]}, log_std_init: -2.5}
 biped_envs/KneeWalkerStart-v0:
   <<: *defaults
-  policy_kwargs: {net_arch: [128, 128], log_std_init: -2.5}
+  policy_kwargs: {net_arch: {pi: [256, 256], vf: [128, 128]}, log_std_init: -2.5}
 biped_envs/KneeWalkerRecover-v0:
   <<: *defaults
-  policy_kwargs: {net_arch: [128, 128], log_std_init: -2.5}
+  policy_kwargs: {net_arch: {pi: [256, 256], vf: [128, 128]}, log_std_init: -2.5}
 biped_envs/TorsoWalkerWalk-v0:
   <<: *defaults
-  policy_kwargs: {net_arch: [128, 128], log_std_init: -2.5}
+  policy_kwargs: {net_arch: {pi: [256, 256], vf: [128, 128]}, log_std_init: -2.5}
 biped_envs/TorsoWalkerStart-v0:
   <<: *defaults
-  policy_kwargs: {net_arch: [128, 128], log_std_init: -2.5}
+  policy_kwargs: {net_arch: {pi: [256, 256], vf: [128, 128]}, log_std_init: -2.5}
 biped_envs/TorsoWalkerRecover-v0:
   <<: *defaults
-  policy_kwargs: {net_arch: [128, 128], log_std_init: -2.5}
+  policy_kwargs: {net_arch: {pi: [256, 256], vf: [128, 128]}, log_std_init: -2.5}
