@@ -12,6 +12,7 @@ A run folder holds:
 | ``eval/evaluations.npz`` | ``EvalCallback``'s log (rewards, lengths, successes) |
 | ``tb/`` | TensorBoard logs; a resumed run continues the same curves |
 | ``wallclock.csv`` | training wall time against timesteps |
+| ``warm_start.json``, ``cloned_model.zip`` | ``bc_ppo``: the cloning log; the clone PPO started from (+ statistics) |
 """
 
 from __future__ import annotations
@@ -217,8 +218,9 @@ def train(env_id: str, algo: str = "ppo", timesteps: float | None = None, seed: 
         # The rule-based learners' starting points: the rule itself (residual), or its clone (warm start).
         if "residual" in run:
             residual.start_at_rule(model)
-        if "warm_start" in run:
+        if "warm_start" in run:  # the clone, before PPO, is kept beside the run: bc_ppo:<run>/cloned_model.zip
             warm_start.pretrain(model, venv, env_id, env_kwargs, run["warm_start"], seed, out)
+            save_policy(model, venv, out / "cloned_model.zip", out / "cloned_vecnormalize.pkl")
     if run.get("normalize"):
         eval_env = VecNormalize(eval_env, training=False, norm_reward=False)
     checkpoint = AtomicCheckpointCallback(checkpoint_freq, checkpoints)

@@ -1,4 +1,4 @@
-"""The learners that use the rules: residual PPO (agents.residual) and PPO warm-started by cloning (agents.warm_start)."""
+"""The learners that use the rules: residual PPO (agents.residual), PPO warm-started by cloning (agents.warm_start)."""
 
 import json
 
@@ -180,10 +180,10 @@ def test_tiny_runs_write_run_folders_that_evaluate_loads(tiny_runs, tmp_path):
     assert (tiny_runs["bc_ppo"] / "warm_start.json").exists()
     for run in tiny_runs.values():
         assert (run / "model.zip").exists() and (run / "vecnormalize.pkl").exists()
-    out = evaluate(ENV, ["rule:thesis", f"residual_ppo:{tiny_runs['residual_ppo']}", f"bc_ppo:{tiny_runs['bc_ppo']}"],
-                   episodes=1, out=tmp_path, video=False)
+    out = evaluate(ENV, ["rule:thesis", f"residual_ppo:{tiny_runs['residual_ppo']}", f"bc_ppo:{tiny_runs['bc_ppo']}",
+                         f"bc_ppo:{tiny_runs['bc_ppo']}/cloned_model.zip"], episodes=1, out=tmp_path, video=False)
     report = (out / "report.md").read_text()
-    assert "residual_ppo:" in report and "bc_ppo:" in report
+    assert "residual_ppo:" in report and "bc_ppo:" in report and "cloned_model.zip" in report
 
 
 def test_a_residual_run_resumes_on_its_wrapped_env(tiny_runs):
