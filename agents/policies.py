@@ -1,4 +1,6 @@
-"""Policies named on the command line: ``rule:<name>`` (rule_baselines) or ``ppo:<run folder or model zip>``.
+"""Policies named on the command line: ``rule:<name>`` (rule_baselines), or ``<algo>:<run folder or model zip>`` for
+a trained agent, ``<algo>`` one of ``LEARNED`` (``residual_ppo``'s model is the correction to its rule:
+``agents.residual.ResidualPolicy`` puts the two together).
 
 A PPO policy is loaded as ``agents.runfolder`` says: the model rebuilt from the run's validated ``config.yml``,
 only its weights read from the zip, its VecNormalize statistics from plain arrays; nothing in the folder runs.
@@ -17,7 +19,11 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 import rule_baselines
 from agents import runfolder
+from agents.residual import ResidualPolicy, env_wrapper
 from agents.runfolder import RunFolderError
+
+#: Trained-agent kinds: each is a saved SB3 PPO model (``agents.runfolder.ALGOS``).
+LEARNED = ("ppo", "residual_ppo", "bc_ppo")
 
 
 class PPOPolicy:
@@ -31,7 +37,7 @@ class PPOPolicy:
     def __init__(self, model_path: Path, run: Path) -> None:
         self.config = runfolder.read_config(run)
         self.env_id = self.config["env_id"]
-        env = gym.make(self.env_id, **self.config["env_kwargs"])
+        env = runfolder.model_env(self.config)
         self.model = runfolder.make_model(self.config, DummyVecEnv([lambda: env]), seeded=False)
         self.model.get_env().close()
         weights = runfolder.read_weights(model_path)
@@ -49,6 +55,8 @@ class PPOPolicy:
         if env_id != self.env_id and not transfer:
             raise RunFolderError(f"the policy was trained on {self.env_id}, not {env_id}: pass --transfer to "
                                  "evaluate it there anyway")
+        wrapper = env_wrapper(self.config["hyperparams"])
+        env = env if wrapper is None else wrapper(env)  # a residual model sees the rule's action too
         for name, ours, theirs in (("observation", self.model.observation_space, env.observation_space),
                                    ("action", self.model.action_space, env.action_space)):
             if ours.shape != theirs.shape:
@@ -71,9 +79,10 @@ class PolicySpec:
     """One named policy: a rule, or one or more PPO runs (training seeds) of the same configuration."""
 
     label: str
-    kind: str  # "rule" or "ppo"
+    kind: str  # "rule" or "ppo" (a saved SB3 PPO model)
     target: str  # rule name, or the run folders / zips
     runs: list[Path]
+    algo: str = "ppo"  # for kind "ppo": one of LEARNED
     loaded: dict[Path, PPOPolicy] = field(default_factory=dict, repr=False)
 
     def load(self) -> list[PPOPolicy]:
@@ -89,7 +98,10 @@ class PolicySpec:
         run = run if run is not None else self.runs[0]
         if run not in self.loaded:
             self.loaded[run] = load_ppo(run)
-        return self.loaded[run]
+        learner = self.loaded[run]
+        if self.algo == "residual_ppo":
+            return ResidualPolicy.for_env(env, learner, learner.config["hyperparams"]["residual"])
+        return learner
 
 
 def model_and_run(path: Path) -> tuple[Path, Path]:
@@ -110,22 +122,29 @@ def load_ppo(path: Path) -> PPOPolicy:
 
 
 def parse_policy(spec: str) -> PolicySpec:
-    """``rule:<name>``, or ``ppo:<path>[,<path>...]`` where each path (globs allowed, absolute or relative) is one
-    training seed."""
+    """``rule:<name>``, or ``<algo>:<path>[,<path>...]`` (``algo`` in ``LEARNED``) where each path (globs allowed,
+    absolute or relative) is one training seed."""
     kind, _, target = spec.partition(":")
     if kind == "rule":
         if target not in rule_baselines.RULES:
             raise ValueError(f"rule must be one of {sorted(rule_baselines.RULES)}, got {target!r}")
         return PolicySpec(label=spec, kind="rule", target=target, runs=[])
-    if kind == "ppo":
+    if kind in LEARNED:
         runs: list[Path] = []
         for part in target.split(","):
             runs.extend(sorted(Path(p) for p in glob.glob(part)) if glob.has_magic(part) else [Path(part)])
         if not runs:
-            raise ValueError(f"ppo: no run matches {target!r}")
+            raise ValueError(f"{kind}: no run matches {target!r}")
         for run in runs:
-            if not model_and_run(run)[0].exists():
-                raise ValueError(f"ppo: no model at {run}")
-        label = spec if len(runs) == 1 else f"ppo:{os.path.commonprefix([str(r) for r in runs])}* ({len(runs)} seeds)"
-        return PolicySpec(label=label, kind="ppo", target=target, runs=runs)
-    raise ValueError(f"a policy is 'rule:<name>' or 'ppo:<path>', got {spec!r}")
+            model, folder = model_and_run(run)
+            if not model.exists():
+                raise ValueError(f"{kind}: no model at {run}")
+            # a residual model acts on augmented observations: only its own prefix can run it
+            trained_as = runfolder.read_config(folder)["algo"]
+            if (kind == "residual_ppo") != (trained_as == "residual_ppo"):
+                raise ValueError(f"{kind}: {run} was trained as {trained_as}")
+        label = spec if len(runs) == 1 else \
+            f"{kind}:{os.path.commonprefix([str(r) for r in runs])}* ({len(runs)} seeds)"
+        return PolicySpec(label=label, kind="ppo", target=target, runs=runs, algo=kind)
+    raise ValueError(f"a policy is 'rule:<name>' or '<algo>:<path>' with algo one of {list(LEARNED)}, got {spec!r}")
+

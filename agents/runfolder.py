@@ -40,9 +40,11 @@ from stable_baselines3.common.save_util import load_from_zip_file, save_to_zip_f
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecMonitor, VecNormalize
 
 import biped_envs  # noqa: F401  (registers the env IDs a config may name)
+from agents import residual
 from agents.config import RUN_KEYS
 
-ALGOS = {"ppo": PPO}
+# residual_ppo and bc_ppo are PPO with a rule in the loop: their YAML's ``residual`` / ``warm_start`` entries say how.
+ALGOS = {"ppo": PPO, "residual_ppo": PPO, "bc_ppo": PPO}
 VEC_MODES = ("dummy", "subproc", "batched")
 WEIGHTS_FORMAT = "biped_envs-weights-1"
 STATS_KEYS = ("obs_mean", "obs_var", "obs_count", "ret_mean", "ret_var", "ret_count", "clip_obs", "clip_reward",
@@ -51,7 +53,8 @@ CHECKPOINT = re.compile(r"step_(\d+)\.json")
 MONITOR_FILE = re.compile(r"(\d+|batched)\.monitor\.csv")
 # Files and folders a training writes (``--overwrite`` removes these and nothing else).
 RUN_ENTRIES = ("config.yml", "model.zip", "vecnormalize.npz", "best_model.zip", "best_vecnormalize.npz",
-               "wallclock.csv", "checkpoints", "monitor", "eval", "tb")
+               "wallclock.csv", "checkpoints", "monitor", "eval", "tb", "warm_start.json", "cloned_model.zip",
+               "cloned_vecnormalize.npz")
 DISK_FULL = (errno.ENOSPC, errno.EDQUOT)
 
 
@@ -200,6 +203,14 @@ def read_config(folder: Path) -> dict:
     except RunFolderError as error:
         raise RunFolderError(f"{path}: {error}") from None
     return config
+
+
+def model_env(config: dict) -> gym.Env:
+    """One env as the run's model sees it: ``config``'s env, inside residual PPO's rule wrapper for a residual
+    run (whose model acts on the observation and the rule's action)."""
+    env = gym.make(config["env_id"], **config["env_kwargs"])
+    wrapper = residual.env_wrapper(config["hyperparams"])
+    return env if wrapper is None else wrapper(env)
 
 
 def make_model(config: dict, env, seeded: bool = True):

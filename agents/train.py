@@ -13,6 +13,7 @@ A run folder holds:
 | ``tb/`` | TensorBoard logs |
 | ``wallclock.csv`` | training wall time against timesteps |
 | ``.lock`` | held (``flock``) by the training that is using the folder |
+| ``warm_start.json``, ``cloned_model.zip`` | ``bc_ppo``: the cloning log; the clone PPO started from (+ statistics) |
 
 Checkpoints are taken at the start of the first rollout at or after every ``checkpoint_freq`` steps (and at step 0
 and at the end), evaluations at the first step at or after every ``eval_freq`` steps. A resume (``resume=True``)
@@ -42,7 +43,7 @@ from stable_baselines3.common.vec_env import (DummyVecEnv, SubprocVecEnv, VecEnv
                                               sync_envs_normalization)
 
 import biped_envs
-from agents import runfolder
+from agents import residual, runfolder, warm_start
 from agents.config import hyperparams_for, split
 from agents.runfolder import ALGOS, Progress, RunFolderError, say
 from agents.vec_env import SB3VecEnvAdapter
@@ -151,9 +152,13 @@ class RunCallback(EvalCallback):
 
 
 def build_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict, monitor_dir: Path | None,
-                  vec: str, append_monitor: bool = False) -> VecEnv:
+                  vec: str, append_monitor: bool = False, wrapper=None) -> VecEnv:
     """The training (or, without ``monitor_dir``, evaluation) VecEnv; ``append_monitor`` continues the Monitor
-    CSVs already in ``monitor_dir`` (a resume cuts them back to its checkpoint first)."""
+    CSVs already in ``monitor_dir`` (a resume cuts them back to its checkpoint first); ``wrapper``: ``env ->
+    wrapped env`` applied to every env above its Monitor (residual PPO's)."""
+    if wrapper is not None and vec == "batched":
+        raise ValueError("vec='batched' steps the walkers in one kernel and cannot take a per-env wrapper "
+                         "(residual_ppo): use vec='dummy' or 'subproc'")
     if vec == "batched":  # the native batched analytic walkers (biped_envs.vector), one kernel for all envs
         batched = SB3VecEnvAdapter(gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point",
                                                 **env_kwargs))
@@ -174,7 +179,7 @@ def build_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict, monitor
     return make_vec_env(f"biped_envs:{env_id}", n_envs=n_envs, seed=seed, env_kwargs=env_kwargs,
                         monitor_dir=None if monitor_dir is None else str(monitor_dir),
                         monitor_kwargs={"info_keywords": INFO_KEYWORDS, "override_existing": not append_monitor},
-                        vec_env_cls=VEC_ENV_CLASSES[vec])
+                        wrapper_class=wrapper, vec_env_cls=VEC_ENV_CLASSES[vec])
 
 
 def _check_count(name: str, value, minimum: int = 1) -> int:
@@ -260,6 +265,7 @@ def train(env_id: str, algo: str = "ppo", timesteps: float | None = None, seed: 
         _say_removed(out)
         try:
             venv, eval_env, model = _build(out, config, None, verbose, append_monitor=False)
+            _start_from_rule(out, config, model, venv)
         except BaseException:  # e.g. a hyperparameter PPO refuses: leave no half-made run behind
             for name in runfolder.RUN_ENTRIES:
                 shutil.rmtree(out / name, ignore_errors=True) if (out / name).is_dir() else None
@@ -286,8 +292,9 @@ def _build(out: Path, config: dict, stats: dict | None, verbose: int, append_mon
     from (None: fresh ones)."""
     run, algo_kwargs = split(config["hyperparams"])
     env_id, n_envs, seed, env_kwargs = config["env_id"], config["n_envs"], config["seed"], config["env_kwargs"]
-    venv = build_vec_env(env_id, n_envs, seed, env_kwargs, out / "monitor", config["vec"], append_monitor)
-    eval_env = build_vec_env(env_id, 1, seed + 10_000, env_kwargs, None, "dummy")
+    wrapper = residual.env_wrapper(run)
+    venv = build_vec_env(env_id, n_envs, seed, env_kwargs, out / "monitor", config["vec"], append_monitor, wrapper)
+    eval_env = build_vec_env(env_id, 1, seed + 10_000, env_kwargs, None, "dummy", wrapper=wrapper)
     if config["vec"] == "batched":  # EvalCallback syncs VecNormalize through wrappers of the same depth
         eval_env = VecMonitor(eval_env)
     if run.get("normalize"):
@@ -297,6 +304,18 @@ def _build(out: Path, config: dict, stats: dict | None, verbose: int, append_mon
     model = runfolder.make_model(config, venv)
     model.tensorboard_log, model.verbose = str(out / "tb"), verbose
     return venv, eval_env, model
+
+
+def _start_from_rule(out: Path, config: dict, model, venv) -> None:
+    """The rule-based learners' starting points: the rule itself (residual), or its clone (warm start), which is
+    kept beside the run (``bc_ppo:<run>/cloned_model.zip``)."""
+    run, _ = split(config["hyperparams"])
+    if "residual" in run:
+        residual.start_at_rule(model)
+    if "warm_start" in run:
+        warm_start.pretrain(model, venv, config["env_id"], config["env_kwargs"], run["warm_start"], config["seed"],
+                            out)
+        runfolder.save_policy(model, out / "cloned_model.zip")
 
 
 def _learn(out: Path, model, callback: RunCallback, total: int, progress_bar: bool, resume: bool) -> None:
@@ -327,7 +346,7 @@ def _resume(out: Path, timesteps, progress_bar: bool, eval_freq: int, eval_episo
     normalize = bool(config["hyperparams"].get("normalize"))
     env_id, env_kwargs = config["env_id"], config["env_kwargs"]
     # Find the checkpoint on a model of the same shape before touching any log.
-    probe = runfolder.make_model(config, DummyVecEnv([lambda: gym.make(env_id, **env_kwargs)] * config["n_envs"]),
+    probe = runfolder.make_model(config, DummyVecEnv([lambda: runfolder.model_env(config)] * config["n_envs"]),
                                  seeded=False)
     progress, stats, weights = runfolder.load_newest_checkpoint(out / "checkpoints", probe, normalize)
     probe.get_env().close()
