@@ -344,7 +344,6 @@ def _resume(out: Path, timesteps, progress_bar: bool, eval_freq: int, eval_episo
             verbose: int) -> Path:
     config = runfolder.read_config(out)
     normalize = bool(config["hyperparams"].get("normalize"))
-    env_id, env_kwargs = config["env_id"], config["env_kwargs"]
     # Find the checkpoint on a model of the same shape before touching any log.
     probe = runfolder.make_model(config, DummyVecEnv([lambda: runfolder.model_env(config)] * config["n_envs"]),
                                  seeded=False)
