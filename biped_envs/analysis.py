@@ -26,10 +26,19 @@ from biped_envs.models.compass_gait import (
     TH_SW,
     heel_strike_rates,
     kinetic_energy,
+    moving_foot_energy,
     potential_energy,
 )
 from biped_envs.models.integrator import integrate
-from biped_envs.models.params import CompassGaitParams, RimlessWheelParams, SimplestWalkerParams
+from biped_envs.models.params import (
+    GRAVITY,
+    HIP_MASS,
+    LEG_MASS,
+    SIN_SLOPE,
+    CompassGaitParams,
+    RimlessWheelParams,
+    SimplestWalkerParams,
+)
 from biped_envs.models.rimless_wheel import rimless_wheel_impact_ratio
 from biped_envs.models.simplest_walker import simplest_walker_heel_strike
 from biped_envs.models.systems import HEEL_STRIKE, RIMLESS_WHEEL, SIMPLEST_WALKER, SINGLE_SUPPORT
@@ -186,6 +195,22 @@ def compass_gait_energy(state: np.ndarray, params: CompassGaitParams) -> float:
     p = params.as_array()
     th1, th2, dth1, dth2 = state
     return kinetic_energy(th1, th2, dth1, dth2, p) + potential_energy(th1, th2, p)
+
+
+def walker_energy(s: np.ndarray, p: np.ndarray) -> float:
+    """Total mechanical energy (J) of the walker array ``s`` in single support (fixed or moving stance foot) or at
+    rest, the potential energy relative to the ground at the origin of the stance positions (the slope frame's
+    x = 0), so that it is continuous across the moves of the stance position (slides, heel strikes)."""
+    mode = s[wk.MODE]
+    if mode == wk.MOVING:
+        energy = moving_foot_energy(s, p)
+    elif mode in (wk.SINGLE, wk.REST):
+        energy = (kinetic_energy(s[TH_ST], s[TH_SW], s[DTH_ST], s[DTH_SW], p)
+                  + potential_energy(s[TH_ST], s[TH_SW], p))
+    else:
+        raise ValueError(f"walker_energy needs single support or rest, got mode {mode!r}")
+    mtot = p[HIP_MASS] + 2.0 * p[LEG_MASS]
+    return energy - mtot * p[GRAVITY] * p[SIN_SLOPE] * s[wk.STANCE_X]
 
 
 def energy_lost_per_step(z: np.ndarray, params: CompassGaitParams) -> float:

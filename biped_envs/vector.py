@@ -26,6 +26,7 @@ from gymnasium.vector.utils import batch_space
 
 from biped_envs.envs.compass_gait import (
     _FALL_REASONS,
+    FOOT_INFO,
     _PHASE_NAMES,
     MAX_SUBSTEP,
     CompassGaitEnv,
@@ -344,7 +345,7 @@ class CompassGaitVectorEnv(VectorEnv):
 
 # Where the generic path (_outputs_generic) puts walker_info's entries in the output tables.
 _GENERIC_FLOATS = {"x_position": bt.F_X_POSITION, "x_velocity": bt.F_X_VELOCITY, "distance": bt.F_DISTANCE,
-                   "zmp": bt.F_ZMP, "positive_work": bt.F_POSITIVE_WORK, "cot": bt.F_COT}
+                   "zmp": bt.F_ZMP, "positive_work": bt.F_POSITIVE_WORK, "cot": bt.F_COT, **FOOT_INFO}
 _GENERIC_BOOLS = {"heel_strike": bt.B_HEEL_STRIKE, "zmp_in_support": bt.B_ZMP_IN_SUPPORT, "slip": bt.B_SLIP,
                   "fallen": bt.B_FALLEN, "is_success": bt.B_SUCCESS}
 

@@ -34,10 +34,16 @@ from biped_envs.tasks import EpisodeSummary, Start, StepOutcome, Task, make_task
 # The RK8 substep: 0.01 s keeps the energy error near 1e-13 per step (docs/physics.md); shorter control steps use
 # a single shorter substep.
 MAX_SUBSTEP = 0.01
-PHASE_NAMES = ("single", "double", "double", "single")
+PHASE_NAMES = ("single", "double", "double", "single", "single")  # by walker mode
 # Object arrays, so that indexing with a walker's code gives its string and with a batch of codes an array of them.
 _PHASE_NAMES = np.array(PHASE_NAMES, dtype=object)
 _FALL_REASONS = np.array(wk.FALL_REASONS, dtype=object)
+
+
+# The feet's entries of the info and their rows of the output tables (``batch.foot_outputs``).
+FOOT_INFO = {"slip_distance": bt.F_SLIP_DISTANCE, "slip_velocity": bt.F_SLIP_VELOCITY,
+             "stance_foot_pitch": bt.F_STANCE_FOOT_PITCH, "rear_foot_pitch": bt.F_REAR_FOOT_PITCH,
+             "friction_work": bt.F_FRICTION_WORK}
 
 
 def start_arrays(start: Start) -> tuple[np.ndarray, np.ndarray, bool]:
@@ -123,6 +129,14 @@ def walker_info(task: Task, params: CompassGaitParams, state: np.ndarray, readou
         "positive_work": work,
         "cot": cost_of_transport(work, distance, task.weight_length / params.leg_length),
     }
+    f = np.zeros((bt.F_TERMS,) + state.shape[:-1])  # a column of the output tables per walker
+    if state.ndim == 1:
+        bt.foot_outputs(state, f)
+    else:
+        for k in range(state.shape[0]):
+            bt.foot_outputs(state[k], f[:, k])
+    for name, row in FOOT_INFO.items():
+        info[name] = f[row].item() if state.ndim == 1 else f[row]
     for name, value in terms.items():
         info["reward_" + name] = value
     # Every step says whether the episode would count as a success if it ended now, so that the value read at the
@@ -157,6 +171,8 @@ def info_from_outputs(outputs, term_names, names=None) -> dict[str, Any]:
         "positive_work": f[bt.F_POSITIVE_WORK],
         "cot": f[bt.F_COT],
     }
+    for name, row in FOOT_INFO.items():
+        info[name] = f[row]
     for k, name in enumerate(term_names):
         info["reward_" + name] = f[bt.F_TERMS + k]
     info["is_success"] = b[bt.B_SUCCESS]
@@ -194,7 +210,7 @@ class CompassGaitEnv(gym.Env):
     | 1 | θ_sw, swing (trailing) leg angle | rad |
     | 2 | θ̇_st | rad/s |
     | 3 | θ̇_sw | rad/s |
-    | 4 | β, rear foot pitch about its toe (heel raised > 0; double support only) | rad |
+    | 4 | β, rear foot pitch about its toe (heel raised > 0; double support), or the rolling stance foot's | rad |
     | 5 | β̇ | rad/s |
     | 6 | 1 in double support (both feet down), else 0 | – |
     | 7 | 1 while the rear heel is raised (four-bar push-off), else 0 | – |
@@ -211,9 +227,20 @@ class CompassGaitEnv(gym.Env):
 
     ## Episode End
     Terminated when the walker falls: the hip reaches the ground, a stance foot lifts off, a contact leaves its
-    friction cone (|F_x| > μ F_y), the centre of pressure would leave a foot (the ankle torque cannot be held), or
-    the state stops being finite; ``info["fall_reason"]`` says which. Truncated by ``TimeLimit``
-    (``max_episode_steps`` of the registration).
+    friction cone (|F_x| > μs F_y), the centre of pressure would leave a foot (the ankle torque cannot be held), or
+    the state stops being finite; ``info["fall_reason"]`` says which. With ``foot_contact="slide_and_roll"`` the
+    single-support stance foot instead slides (Coulomb friction μd F_y, sticking again when the slip velocity
+    returns to zero inside the static cone) and rolls on its toe or heel (landing flat again with a plastic
+    impact), so that in single support only the hip reaching the ground, a lift-off or a non-finite state end the
+    episode (``biped_envs.models.walker``); double support keeps the rigid contact's limits. Truncated by
+    ``TimeLimit`` (``max_episode_steps`` of the registration).
+
+    ## Info
+    The contract of docs/conventions.md, and the feet: ``slip`` (a contact left its cone: rigid; a foot slid
+    during the step: slide_and_roll), ``slip_distance`` (m slid since reset), ``slip_velocity`` (the stance
+    foot's, m/s), ``stance_foot_pitch`` (rad, heel raised > 0, rolling in single support), ``rear_foot_pitch``
+    (rad, the four-bar's rear foot), ``friction_work`` (J dissipated by sliding since reset). While the stance foot
+    rolls, observation entries 4 and 5 are its pitch and pitch rate (entries 6 and 7 are 0 there).
 
     ## Arguments
     | Parameter | Default | Description |
@@ -225,14 +252,17 @@ class CompassGaitEnv(gym.Env):
     | ``leg_length`` / ``leg_com`` | 1.0 / 0.5 | m; ``leg_com`` = a, from the foot |
     | ``gravity`` | 9.81 | m/s² |
     | ``foot_length`` / ``ankle_from_heel`` | 0.30 / middle | m |
-    | ``friction`` | 0.8 | static friction coefficient μs (thesis ch. 5) |
+    | ``static_friction`` / ``dynamic_friction`` | 0.8 / 0.76 | μs, μd (Table 6.1); μd <= μs, default 0.95 μs |
+    | ``friction`` | ``None`` | one coefficient for both (μs = μd); not with the two above |
+    | ``foot_contact`` | ``"rigid"`` | ``"rigid"`` or ``"slide_and_roll"`` (see Episode End) |
     | ``dt`` | 0.01 | control step (s) |
     | ``max_hip_torque`` / ``max_ankle_torque`` | 30 / 30 | N·m |
     | ``render_mode`` | ``None`` | ``"rgb_array"`` or ``"human"`` |
     | ``**task_kwargs`` | | the task's parameters (``target_speed``, ``push_force_range``, reward weights, ...) |
 
     ## Version History
-    * v0: initial version.
+    * v1: ``foot_contact="slide_and_roll"``: single-support feet slide and roll instead of ending the episode.
+    * v0: initial version (``foot_contact="rigid"``).
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
@@ -240,15 +270,19 @@ class CompassGaitEnv(gym.Env):
     def __init__(self, task: str | Task = "Walk", slope: float | None = None, init_state=None,
                  hip_mass: float = 10.0, leg_mass: float = 5.0, leg_length: float = 1.0, leg_com: float = 0.5,
                  gravity: float = 9.81, foot_length: float = 0.30, ankle_from_heel: float | None = None,
-                 friction: float = 0.8, dt: float = 0.01, max_hip_torque: float = 30.0,
-                 max_ankle_torque: float = 30.0, render_mode: str | None = None, **task_kwargs: Any) -> None:
+                 friction: float | None = None, static_friction: float | None = None,
+                 dynamic_friction: float | None = None, foot_contact: str = "rigid", dt: float = 0.01,
+                 max_hip_torque: float = 30.0, max_ankle_torque: float = 30.0, render_mode: str | None = None,
+                 **task_kwargs: Any) -> None:
         self.task = task if isinstance(task, Task) else make_task(task, **task_kwargs)
         if isinstance(task, Task) and task_kwargs:
             raise ValueError(f"task_kwargs {sorted(task_kwargs)} given with a Task instance: set them on the task")
         slope = self.task.default_slope if slope is None else slope
         self.params = CompassGaitParams(hip_mass=hip_mass, leg_mass=leg_mass, leg_length=leg_length,
                                         leg_com=leg_com, gravity=gravity, slope=slope, foot_length=foot_length,
-                                        ankle_from_heel=ankle_from_heel, friction=friction)
+                                        ankle_from_heel=ankle_from_heel, friction=friction,
+                                        static_friction=static_friction, dynamic_friction=dynamic_friction,
+                                        foot_contact=foot_contact)
         self.task.weight_length = self.params.total_mass * gravity * leg_length
         self.dt = check_range("dt", dt, 0.0, 0.1, low_open=True)
         hip_limit = check_range("max_hip_torque", max_hip_torque, 0.0, 1e4)

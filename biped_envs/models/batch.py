@@ -42,8 +42,10 @@ from biped_envs.models import walker as wk
 from biped_envs.models.compass_gait import (
     BETA,
     DBETA,
+    DFOOT_X,
     DTH_ST,
     DTH_SW,
+    FRICTION_LOSS,
     TH_ST,
     TH_SW,
     U_HIP,
@@ -51,6 +53,7 @@ from biped_envs.models.compass_gait import (
     U_STANCE_ANKLE,
     U_TRAILING_ANKLE,
     WORK,
+    ankle_kinematics,
 )
 from biped_envs.models.integrator import new_workspace
 from biped_envs.models.lanes import LANES, lane_end_state, lane_of_row, new_block, step_rows
@@ -79,6 +82,10 @@ def walker_readout_ws(s, u, p, out, ws):
     sin_st, cos_st = sincos(s[TH_ST])
     zmp, inside = wk.contact_summary_ws(s, u, p, ws)
     _fill_readout(s, p, sin_st, cos_st, zmp, inside, out)
+    if s[wk.MODE] == wk.MOVING:  # the stance ankle has moved from where the stance position says
+        ax, _, vx, _ = ankle_kinematics(s, p)
+        out[HIP_X] += ax
+        out[HIP_VX] += vx
 
 
 @njit(cache=True, _nrt=False)
@@ -128,7 +135,12 @@ F_DISTANCE = 3
 F_ZMP = 4
 F_POSITIVE_WORK = 5
 F_COT = 6
-F_TERMS = 7  # the last rows: the task's reward terms (rewards.kernel_reward_terms), 0 where an env was just reset
+F_SLIP_DISTANCE = 7  # distance the stance feet slid since reset (m)
+F_SLIP_VELOCITY = 8  # the stance foot's slip velocity now (m/s)
+F_STANCE_FOOT_PITCH = 9  # the stance foot's pitch, heel raised > 0 (rad; rolling in single support)
+F_REAR_FOOT_PITCH = 10  # the rear foot's pitch about its toe (rad; four-bar double support)
+F_FRICTION_WORK = 11  # work friction has dissipated at sliding feet since reset (J)
+F_TERMS = 12  # the last rows: the task's reward terms (rewards.kernel_reward_terms), 0 where an env was just reset
 N_TERMS = 4  # those of the kernels; a task they do not know has its own number (vector env, generic path)
 B_TERMINATED = 0
 B_HEEL_STRIKE = 1
@@ -200,6 +212,7 @@ def env_outputs_row(s, r, a, x_before, work_before, duration, start_x, with_term
     f[F_ZMP] = r[ZMP]
     f[F_POSITIVE_WORK] = work
     f[F_COT] = _cost_of_transport(work, distance, c[K_WEIGHT_LENGTH] / p[LEG_LENGTH])
+    foot_outputs(s, f)
     b[B_HEEL_STRIKE] = s[wk.HEEL_STRUCK] != 0.0
     b[B_ZMP_IN_SUPPORT] = r[ZMP_IN_SUPPORT] != 0.0
     b[B_SLIP] = s[wk.SLIPPED] != 0.0
@@ -210,6 +223,18 @@ def env_outputs_row(s, r, a, x_before, work_before, duration, start_x, with_term
     i[I_FALL_REASON] = int(s[wk.FALL_REASON])
     for k in range(4):
         post_impact[k] = s[wk.POST_IMPACT + k]
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def foot_outputs(s, f):
+    """The feet's entries of the ``info`` (``F_SLIP_DISTANCE`` .. ``F_FRICTION_WORK``) of the walker ``s`` into
+    ``f``."""
+    mode = s[wk.MODE]
+    f[F_SLIP_DISTANCE] = wk.slip_distance(s)
+    f[F_SLIP_VELOCITY] = s[DFOOT_X] if mode == wk.MOVING else 0.0
+    f[F_STANCE_FOOT_PITCH] = s[BETA] if mode == wk.MOVING else 0.0
+    f[F_REAR_FOOT_PITCH] = s[BETA] if mode == wk.PUSH_OFF else 0.0
+    f[F_FRICTION_WORK] = s[FRICTION_LOSS]
 
 
 @njit(cache=True, nogil=True, _nrt=False)

@@ -37,6 +37,7 @@ from biped_envs.models.linalg import solve_in_place
 from biped_envs.models.params import (
     BAUMGARTE,
     COS_SLOPE,
+    DYNAMIC_FRICTION,
     FOOT_HEEL,
     FOOT_TOE,
     FRICTION,
@@ -59,7 +60,20 @@ DTH_SW = 4
 DBETA = 5
 WORK = 6  # cumulative positive actuator work
 TOE_X = 7  # rear toe position relative to the front ankle (four-bar only; constant)
-N_STATE = 8
+# The stance foot of the moving-foot phase (``moving_foot_solve``): its contact point's displacement along the ground
+# since the phase began, the slip velocity, and the work friction has dissipated (all phases, cumulative); then
+# the phase's two constants: the slip direction σ (+1, −1; 0 sticking) and the pivot (``PIVOT_*``).
+FOOT_X = 8
+DFOOT_X = 9
+FRICTION_LOSS = 10
+SLIDE_DIR = 11
+PIVOT = 12
+N_STATE = 13
+
+# The stance foot's pivot: flat on the ground, or rolling on its toe (heel raised, pitch β > 0) or its heel (β < 0).
+PIVOT_FLAT = 0.0
+PIVOT_TOE = 1.0
+PIVOT_HEEL = -1.0
 
 # Layout of the input vector (held constant over a control step).
 U_HIP = 0
@@ -384,6 +398,13 @@ def heel_strike_rates(th1, th2, dth1, dth2, p):
     leg (θ1); in the new coordinates the landing foot is the origin and the old stance foot is the swing foot.
     """
     _, h_foot, h_trail, _ = _impact_momenta(th1, th2, dth1, dth2, p)
+    return _post_impact_rates(th1, th2, h_foot, h_trail, p)
+
+
+@njit(cache=True, inline='always')
+def _post_impact_rates(th1, th2, h_foot, h_trail, p):
+    """The new rates (new stance, new swing) whose momenta about the landing foot and the hip are ``h_foot`` and
+    ``h_trail`` (``heel_strike_rates``)."""
     # The post-impact momenta are linear in the new rates (w1, w2): build the 2x2 map column by column.
     a11, _, _, a21 = _impact_momenta(th2, th1, 1.0, 0.0, p)
     a12, _, _, a22 = _impact_momenta(th2, th1, 0.0, 1.0, p)
@@ -422,3 +443,186 @@ def centre_of_mass_x(th1, th2, p):
 def foot_limits(p):
     """(heel, toe) distances of the foot edges from the ankle, and the friction coefficient."""
     return p[FOOT_HEEL], p[FOOT_TOE], p[FRICTION]
+
+
+# --- The moving stance foot (``foot_contact="slide_and_roll"``) ----------------------------------------------------
+
+
+@njit(cache=True, inline='always')
+def pivot_offset(pivot, p):
+    """Position along the flat foot, from the ankle, of the point the foot rolls on: toe (+), heel (−), ankle (0)."""
+    if pivot == PIVOT_TOE:
+        return p[FOOT_TOE]
+    if pivot == PIVOT_HEEL:
+        return -p[FOOT_HEEL]
+    return 0.0
+
+
+@njit(cache=True, inline='always')
+def ankle_kinematics(x, p):
+    """Position (relative to where the ankle stood flat at the phase's start) and velocity of the stance ankle of
+    the moving-foot phase: ``(A_x, A_y, Ȧ_x, Ȧ_y)``. The contact point c = ``FOOT_X`` + d0 slides with ``DFOOT_X``
+    and the foot pitches by β about it, so A = c − d0 (cos β, −sin β) with d0 = ``pivot_offset``."""
+    d0 = pivot_offset(x[PIVOT], p)
+    sb, cb = math.sin(x[BETA]), math.cos(x[BETA])
+    dbeta = x[DBETA]
+    return (x[FOOT_X] + d0 - d0 * cb, d0 * sb, x[DFOOT_X] + d0 * sb * dbeta, d0 * cb * dbeta)
+
+
+@njit(cache=True)
+def moving_foot_solve(x, u, p, mat, vec):
+    """Single support on a stance foot that slides, rolls on its toe or heel, or both: the accelerations
+    ``(θ̈1, θ̈2, ẍ_c, β̈)`` and the ground reaction ``(F_x, F_y)`` at the contact point c.
+
+    The legs' equations with the stance ankle A free (Lagrange, floating base):
+        M θ̈ + m_A Ä + c + G = Q,   m_A = [[k c1, −k s1], [−m b c2, m b s2]],  k = (m_H + m) L + m a,
+    with M, c, G and Q those of the fixed foot (module docstring), and the massless foot passes the ground reaction
+    on to the ankle: F = m_tot Ä + Σ m a_i(θ̈) − m_tot g − F_push (linear momentum). The contact point c stays on
+    the ground by construction; A = c − d0 (cos β, −sin β). The two extra unknowns are fixed by the phase:
+    - sliding (σ = ``SLIDE_DIR`` ≠ 0): Coulomb friction opposes the slip, F_x = −μd σ F_y; sticking: ẍ_c = 0;
+    - rolling (``PIVOT`` toe or heel): the massless foot's moment balance about the ankle puts the whole centre of
+      pressure at the pivot, −d0 (cos β F_y + sin β F_x) = τ_ankle; flat: β̈ = 0.
+    F is affine in the unknowns, so this is one 4 × 4 solve (``mat``, ``vec``: the caller's 5 × 5 and 5 scratch).
+    """
+    mh, m, L, a = p[HIP_MASS], p[LEG_MASS], p[LEG_LENGTH], p[LEG_COM]
+    b = L - a
+    mtot = mh + 2.0 * m
+    k = (mh + m) * L + m * a
+    dth1, dth2, dbeta = x[DTH_ST], x[DTH_SW], x[DBETA]
+    s1, c1 = sincos(x[TH_ST])
+    s2, c2 = sincos(x[TH_SW])
+    m11, m12, m22, bias1, bias2 = _leg_dynamics_sc(s1, c1, s2, c2, dth1, dth2, p)
+    d = -pivot_offset(x[PIVOT], p)  # A = c + d (cos β, −sin β)
+    sb, cb = math.sin(x[BETA]), math.cos(x[BETA])
+    # Ä = (ẍ_c + ex β̈ + e0x, ey β̈ + e0y)
+    ex, ey = -d * sb, -d * cb
+    e0x, e0y = -d * cb * dbeta * dbeta, d * sb * dbeta * dbeta
+    gx, gy = _gravity_vector(p)
+    push_x, push_y = u[U_PUSH_X], u[U_PUSH_Y]
+    u_hip, u_ankle = u[U_HIP], u[U_STANCE_ANKLE]
+    # F = (fx · z + fxc, fy · z + fyc) over z = (θ̈1, θ̈2, ẍ_c, β̈)
+    fx0, fx1, fx2, fx3 = k * c1, -m * b * c2, mtot, mtot * ex
+    fy0, fy1, fy2, fy3 = -k * s1, m * b * s2, 0.0, mtot * ey
+    fxc = -k * s1 * dth1 * dth1 + m * b * s2 * dth2 * dth2 + mtot * e0x - mtot * gx - push_x
+    fyc = -k * c1 * dth1 * dth1 + m * b * c2 * dth2 * dth2 + mtot * e0y - mtot * gy - push_y
+    A = mat[:4, :4]
+    r = vec[:4]
+    A[0, 0], A[0, 1], A[0, 2], A[0, 3] = m11, m12, k * c1, k * (c1 * ex - s1 * ey)
+    r[0] = u_ankle - u_hip + L * (c1 * push_x - s1 * push_y) - bias1 - k * (c1 * e0x - s1 * e0y)
+    A[1, 0], A[1, 1], A[1, 2], A[1, 3] = m12, m22, -m * b * c2, m * b * (s2 * ey - c2 * ex)
+    r[1] = u_hip - bias2 - m * b * (s2 * e0y - c2 * e0x)
+    sigma = x[SLIDE_DIR]
+    if sigma != 0.0:
+        f = p[DYNAMIC_FRICTION] * sigma
+        A[2, 0], A[2, 1], A[2, 2], A[2, 3] = fx0 + f * fy0, fx1 + f * fy1, fx2 + f * fy2, fx3 + f * fy3
+        r[2] = -(fxc + f * fyc)
+    else:
+        A[2, 0], A[2, 1], A[2, 2], A[2, 3] = 0.0, 0.0, 1.0, 0.0
+        r[2] = 0.0
+    if x[PIVOT] != PIVOT_FLAT:
+        A[3, 0], A[3, 1] = d * (cb * fy0 + sb * fx0), d * (cb * fy1 + sb * fx1)
+        A[3, 2], A[3, 3] = d * (cb * fy2 + sb * fx2), d * (cb * fy3 + sb * fx3)
+        r[3] = u_ankle - d * (cb * fyc + sb * fxc)
+    else:
+        A[3, 0], A[3, 1], A[3, 2], A[3, 3] = 0.0, 0.0, 0.0, 1.0
+        r[3] = 0.0
+    z = solve_in_place(A, r)
+    z0, z1, z2, z3 = z[0], z[1], z[2], z[3]
+    fx = fx0 * z0 + fx1 * z1 + fx2 * z2 + fx3 * z3 + fxc
+    fy = fy0 * z0 + fy1 * z1 + fy2 * z2 + fy3 * z3 + fyc
+    return z0, z1, z2, z3, fx, fy
+
+
+@njit(cache=True, inline='always')
+def moving_foot_rates(x, u, p, dd1, dd2, ddc, ddb, fx, fy, dx):
+    """The moving-foot phase's vector field ``dx`` from ``moving_foot_solve``: the friction loss rate is −F_x ẋ_c
+    = μd F_y |ẋ_c| while sliding, and the ankle's work counts the rate of the leg relative to the foot."""
+    dx[TH_ST] = x[DTH_ST]
+    dx[TH_SW] = x[DTH_SW]
+    dx[BETA] = x[DBETA]
+    dx[DTH_ST] = dd1
+    dx[DTH_SW] = dd2
+    dx[DBETA] = ddb
+    dx[FOOT_X] = x[DFOOT_X]
+    dx[DFOOT_X] = ddc
+    dx[FRICTION_LOSS] = -fx * x[DFOOT_X]
+    dx[WORK] = (max(0.0, u[U_STANCE_ANKLE] * (x[DTH_ST] - x[DBETA]))
+                + max(0.0, u[U_HIP] * (x[DTH_SW] - x[DTH_ST])))
+
+
+@njit(cache=True)
+def contact_impact_rates(x, p, pivot, beta, mat, vec):
+    """Rates (θ̇1, θ̇2, β̇) right after the stance foot takes a new contact that sticks (a plastic impact): flat
+    (``pivot`` ``PIVOT_FLAT``: the rolling foot lands) or on its toe or heel at pitch ``beta`` (the other edge of a
+    rolled foot touching down). The impulse passes through the massless foot to the legs as a force at the ankle
+    along the line from the new contact (the ankle torque is finite), so it does no work on any motion the new
+    contact allows: the generalised momenta of the new coordinates keep their values (Carnot: the kinetic energy
+    can only drop). With the ankle velocity Ȧ = j β̇ after the impact, j = d0 (sin β, cos β), and m_A of
+    ``moving_foot_solve``:
+        [[M, m_A j], [(m_A j)ᵀ, m_tot |j|²]] (θ̇⁺, β̇⁺) = (M θ̇⁻ + m_A Ȧ⁻, j · (m_tot Ȧ⁻ + m_Aᵀ θ̇⁻)),
+    the β row replaced by β̇⁺ = 0 for a flat foot."""
+    s1, c1 = sincos(x[TH_ST])
+    s2, c2 = sincos(x[TH_SW])
+    m11, m12, m22, _, _ = _leg_dynamics_sc(s1, c1, s2, c2, 0.0, 0.0, p)
+    mh, m, L, a = p[HIP_MASS], p[LEG_MASS], p[LEG_LENGTH], p[LEG_COM]
+    b = L - a
+    mtot = mh + 2.0 * m
+    k = (mh + m) * L + m * a
+    a1x, a1y, a2x, a2y = k * c1, -k * s1, -m * b * c2, m * b * s2
+    _, _, vx, vy = ankle_kinematics(x, p)
+    dth1, dth2 = x[DTH_ST], x[DTH_SW]
+    d0 = pivot_offset(pivot, p)
+    jx, jy = d0 * math.sin(beta), d0 * math.cos(beta)
+    A = mat[:3, :3]
+    r = vec[:3]
+    A[0, 0], A[0, 1], A[0, 2] = m11, m12, a1x * jx + a1y * jy
+    A[1, 0], A[1, 1], A[1, 2] = m12, m22, a2x * jx + a2y * jy
+    r[0] = m11 * dth1 + m12 * dth2 + a1x * vx + a1y * vy
+    r[1] = m12 * dth1 + m22 * dth2 + a2x * vx + a2y * vy
+    if pivot == PIVOT_FLAT:
+        A[2, 0], A[2, 1], A[2, 2] = 0.0, 0.0, 1.0
+        r[2] = 0.0
+    else:
+        A[2, 0], A[2, 1], A[2, 2] = A[0, 2], A[1, 2], mtot * (jx * jx + jy * jy)
+        r[2] = (jx * (mtot * vx + a1x * dth1 + a2x * dth2) + jy * (mtot * vy + a1y * dth1 + a2y * dth2))
+    z = solve_in_place(A, r)
+    return z[0], z[1], z[2]
+
+
+@njit(cache=True)
+def moving_foot_energy(x, p):
+    """Kinetic plus potential energy in the moving-foot phase, the potential relative to the ground under the point
+    where the stance ankle stood flat at the phase's start (so it is continuous with ``kinetic_energy`` +
+    ``potential_energy`` of the fixed foot)."""
+    mh, m, L, a = p[HIP_MASS], p[LEG_MASS], p[LEG_LENGTH], p[LEG_COM]
+    b = L - a
+    ax, ay, vx, vy = ankle_kinematics(x, p)
+    dth1, dth2 = x[DTH_ST], x[DTH_SW]
+    s1, c1 = sincos(x[TH_ST])
+    s2, c2 = sincos(x[TH_SW])
+    vhx, vhy = vx + L * c1 * dth1, vy - L * s1 * dth1
+    v1x, v1y = vx + a * c1 * dth1, vy - a * s1 * dth1
+    v2x, v2y = vhx - b * c2 * dth2, vhy + b * s2 * dth2
+    kinetic = 0.5 * (mh * (vhx * vhx + vhy * vhy) + m * (v1x * v1x + v1y * v1y) + m * (v2x * v2x + v2y * v2y))
+    gx, gy = _gravity_vector(p)
+    mtot = mh + 2.0 * m
+    return kinetic + potential_energy(x[TH_ST], x[TH_SW], p) - mtot * (gx * ax + gy * ay)
+
+
+@njit(cache=True)
+def moving_heel_strike_rates(th1, th2, dth1, dth2, vx, vy, p):
+    """``heel_strike_rates`` with the stance ankle moving at (``vx``, ``vy``) before the impact: each conserved
+    momentum gains the part of the ankle's velocity, m_tot (r_com − r_foot) × Ȧ about the landing foot and
+    m (r_1 − r_hip) × Ȧ for the trailing leg about the hip (the positions relative to the stance ankle)."""
+    _, h_foot, h_trail, _ = _impact_momenta(th1, th2, dth1, dth2, p)
+    mh, m, L, a = p[HIP_MASS], p[LEG_MASS], p[LEG_LENGTH], p[LEG_COM]
+    b = L - a
+    s1, c1 = sincos(th1)
+    s2, c2 = sincos(th2)
+    hx, hy = L * s1, L * c1
+    fx, fy = hx - L * s2, hy - L * c2
+    sum_x = mh * hx + m * a * s1 + m * (hx - b * s2) - (mh + 2.0 * m) * fx  # Σ m (r_i − r_foot)
+    sum_y = mh * hy + m * a * c1 + m * (hy - b * c2) - (mh + 2.0 * m) * fy
+    h_foot += _cross(sum_x, sum_y, vx, vy)
+    h_trail += m * _cross((a - L) * s1, (a - L) * c1, vx, vy)
+    return _post_impact_rates(th1, th2, h_foot, h_trail, p)

@@ -158,6 +158,8 @@ def _rk8(system, x, u, p, h, out, ws):
         _rk8_active(system, sy.SINGLE_SUPPORT_ACTIVE, x, u, p, h, out, ws)
     elif system == sy.PUSH_OFF:
         _rk8_active(system, sy.PUSH_OFF_ACTIVE, x, u, p, h, out, ws)
+    elif system == sy.MOVING_FOOT:
+        _rk8_active(system, sy.MOVING_FOOT_ACTIVE, x, u, p, h, out, ws)
     elif system == sy.SIMPLEST_WALKER:
         _rk8_active(system, sy.SIMPLEST_WALKER_ACTIVE, x, u, p, h, out, ws)
     else:

@@ -16,11 +16,21 @@ GRAVITY = 4
 SLOPE = 5
 FOOT_HEEL = 6  # distance from the heel to the ankle
 FOOT_TOE = 7  # distance from the ankle to the toe
-FRICTION = 8
+FRICTION = 8  # static friction coefficient μs
 BAUMGARTE = 9  # 1/s: constraint stabilisation rate of the four-bar double support
 SIN_SLOPE = 10  # sin γ and cos γ, so that the kernels need no trigonometry of the constant slope
 COS_SLOPE = 11
-N_PARAMS = 12
+DYNAMIC_FRICTION = 12  # μd, the Coulomb coefficient of a sliding foot
+FOOT_CONTACT = 13  # RIGID or SLIDE_AND_ROLL (``FOOT_CONTACTS``)
+N_PARAMS = 14
+
+# Contact models of the feet (``CompassGaitParams.foot_contact``).
+RIGID = 0.0  # a foot that would slide or tip ends the episode (fall "slip" or "zmp")
+SLIDE_AND_ROLL = 1.0  # the stance foot slides (Coulomb stick-slip) and rolls on its heel or toe (walker module)
+FOOT_CONTACTS = {"rigid": RIGID, "slide_and_roll": SLIDE_AND_ROLL}
+# Table 6.1 of the thesis.
+THESIS_STATIC_FRICTION = 0.8
+THESIS_DYNAMIC_FRICTION = 0.76
 
 
 def check_range(name: str, value: float, low: float, high: float, *, low_open: bool = False,
@@ -47,6 +57,12 @@ class CompassGaitParams:
     b = ``leg_length`` − a from the hip. Each foot is massless and flat, ``foot_length`` long, with the ankle at
     ground level ``ankle_from_heel`` from its heel (default: the middle of the foot). ``foot_length = 0`` gives
     point feet, which can carry no ankle torque.
+
+    Friction: ``static_friction`` μs bounds a sticking contact's reaction (|F_x| <= μs F_y), ``dynamic_friction``
+    μd <= μs is the Coulomb coefficient of a sliding one (thesis Table 6.1: 0.8 and 0.76; ``dynamic_friction``
+    defaults to 0.95 μs, the thesis' ratio). ``friction`` sets both to one value (μs = μd) and may not be given with
+    either; after construction ``friction`` holds μs. ``foot_contact``: ``"rigid"`` (a foot that would slide or tip
+    ends the episode) or ``"slide_and_roll"`` (the stance foot slides and rolls: ``biped_envs.models.walker``).
     """
 
     hip_mass: float = 10.0
@@ -57,7 +73,10 @@ class CompassGaitParams:
     slope: float = 0.0
     foot_length: float = 0.30
     ankle_from_heel: float | None = None
-    friction: float = 0.8
+    friction: float | None = None
+    static_friction: float | None = None
+    dynamic_friction: float | None = None
+    foot_contact: str = "rigid"
     baumgarte_rate: float = 20.0
     _array: np.ndarray = field(init=False, repr=False, compare=False)
 
@@ -73,7 +92,26 @@ class CompassGaitParams:
         set_(self, "foot_length", check_range("foot_length", self.foot_length, 0.0, self.leg_length))
         heel = self.foot_length / 2 if self.ankle_from_heel is None else self.ankle_from_heel
         set_(self, "ankle_from_heel", check_range("ankle_from_heel", heel, 0.0, self.foot_length))
-        set_(self, "friction", check_range("friction", self.friction, 0.0, 10.0, low_open=True))
+        if self.friction is not None:
+            if self.static_friction is not None or self.dynamic_friction is not None:
+                raise ValueError("give friction (static = dynamic) or static_friction and dynamic_friction, "
+                                 f"not both: got friction={self.friction!r}, "
+                                 f"static_friction={self.static_friction!r}, "
+                                 f"dynamic_friction={self.dynamic_friction!r}")
+            mu_s = mu_d = check_range("friction", self.friction, 0.0, 10.0, low_open=True)
+        else:
+            mu_s = THESIS_STATIC_FRICTION if self.static_friction is None else self.static_friction
+            mu_s = check_range("static_friction", mu_s, 0.0, 10.0, low_open=True)
+            mu_d = self.dynamic_friction
+            if mu_d is None:
+                mu_d = THESIS_DYNAMIC_FRICTION if self.static_friction is None else (
+                    THESIS_DYNAMIC_FRICTION / THESIS_STATIC_FRICTION * mu_s)
+            mu_d = check_range("dynamic_friction", mu_d, 0.0, mu_s)
+        set_(self, "friction", mu_s)
+        set_(self, "static_friction", mu_s)
+        set_(self, "dynamic_friction", mu_d)
+        if self.foot_contact not in FOOT_CONTACTS:
+            raise ValueError(f"foot_contact must be one of {sorted(FOOT_CONTACTS)}, got {self.foot_contact!r}")
         set_(self, "baumgarte_rate", check_range("baumgarte_rate", self.baumgarte_rate, 0.0, 1e3))
         array = np.zeros(N_PARAMS)
         array[HIP_MASS] = self.hip_mass
@@ -88,6 +126,8 @@ class CompassGaitParams:
         array[BAUMGARTE] = self.baumgarte_rate
         array[SIN_SLOPE] = math.sin(self.slope)
         array[COS_SLOPE] = math.cos(self.slope)
+        array[DYNAMIC_FRICTION] = mu_d
+        array[FOOT_CONTACT] = FOOT_CONTACTS[self.foot_contact]
         array.flags.writeable = False
         set_(self, "_array", array)
 

@@ -15,12 +15,23 @@ from numba import njit
 from biped_envs.models.compass_gait import (
     BETA,
     DBETA,
+    DFOOT_X,
     DTH_ST,
     DTH_SW,
+    FOOT_X,
+    FRICTION_LOSS,
+    PIVOT,
+    PIVOT_FLAT,
+    PIVOT_HEEL,
+    PIVOT_TOE,
+    SLIDE_DIR,
     TH_ST,
     TH_SW,
     U_STANCE_ANKLE,
     WORK,
+    ankle_kinematics,
+    moving_foot_rates,
+    moving_foot_solve,
     push_off_rates,
     push_off_reactions_from,
     push_off_rhs,
@@ -31,7 +42,16 @@ from biped_envs.models.compass_gait import (
     single_support_reaction_sc,
     single_support_rhs,
 )
-from biped_envs.models.params import FOOT_HEEL, FOOT_TOE, FRICTION, GRAVITY, HIP_MASS, LEG_MASS, RW_SPOKES
+from biped_envs.models.params import (
+    FOOT_HEEL,
+    FOOT_TOE,
+    FRICTION,
+    GRAVITY,
+    HIP_MASS,
+    LEG_LENGTH,
+    LEG_MASS,
+    RW_SPOKES,
+)
 from biped_envs.models.rimless_wheel import rimless_wheel_rhs
 from biped_envs.models.simplest_walker import simplest_walker_rhs
 from biped_envs.models.trig import sincos
@@ -40,6 +60,7 @@ SINGLE_SUPPORT = 0
 PUSH_OFF = 1
 SIMPLEST_WALKER = 2
 RIMLESS_WHEEL = 3
+MOVING_FOOT = 4  # single support on a sliding and/or rolling stance foot (``compass_gait.moving_foot_solve``)
 
 MAX_GUARDS = 8
 
@@ -49,6 +70,7 @@ SINGLE_SUPPORT_ACTIVE = (TH_ST, TH_SW, DTH_ST, DTH_SW, WORK)
 PUSH_OFF_ACTIVE = (TH_ST, TH_SW, BETA, DTH_ST, DTH_SW, DBETA, WORK)
 SIMPLEST_WALKER_ACTIVE = (TH_ST, TH_SW, DTH_ST, DTH_SW)
 RIMLESS_WHEEL_ACTIVE = (TH_ST, DTH_ST)
+MOVING_FOOT_ACTIVE = (TH_ST, TH_SW, BETA, DTH_ST, DTH_SW, DBETA, WORK, FOOT_X, DFOOT_X, FRICTION_LOSS)
 
 # Guards of single support.
 HEEL_STRIKE = 0  # the swing foot lands ahead of the stance foot
@@ -59,6 +81,12 @@ SLIP = 4  # the stance foot's reaction leaves the friction cone
 ZMP_TOE = 5  # the centre of pressure would pass the toe
 ZMP_HEEL = 6  # ... or the heel
 N_SINGLE_GUARDS = 7
+# The moving-foot phase has the same guards with the same indices, where its phase changes them: HEEL_STRIKE and
+# BACK_LANDING are the swing ankle's height while the stance foot is rolled; SLIP is σ ẋ_c while the foot slides
+# (the slip velocity returning to zero: STICK), the pivot's friction cone while it rolls without sliding; ZMP_TOE
+# and ZMP_HEEL are the centre of pressure while the foot is flat and the pitch β (the foot landing flat again) while
+# it rolls on that edge.
+STICK = SLIP
 
 # Guards of the four-bar double support (rear foot on its toe).
 TOE_OFF = 0  # the rear toe's normal force vanishes: the rear leg starts to swing
@@ -77,7 +105,7 @@ TOE_SLIP_MIN_LOAD = 0.05  # fraction of the walker's weight
 
 @njit(cache=True, inline='always')
 def n_guards(system):
-    if system == SINGLE_SUPPORT:
+    if system == SINGLE_SUPPORT or system == MOVING_FOOT:
         return N_SINGLE_GUARDS
     if system == PUSH_OFF:
         return N_PUSH_OFF_GUARDS
@@ -90,6 +118,9 @@ def rhs(system, x, u, p, dx):
         single_support_rhs(x, u, p, dx)
     elif system == PUSH_OFF:
         push_off_rhs(x, u, p, dx)
+    elif system == MOVING_FOOT:
+        dx[:] = 0.0
+        _moving_foot_rhs(x, u, p, dx, np.empty((5, 5)), np.empty(5))
     elif system == SIMPLEST_WALKER:
         simplest_walker_rhs(x, p, dx)
     else:
@@ -108,10 +139,44 @@ def rhs_in(system, x, u, p, dx, mat, vec):
     elif system == PUSH_OFF:
         dd1, dd2, ddb, _, _ = push_off_solve_in(x, u, p, mat, vec)
         push_off_rates(x, u, dd1, dd2, ddb, dx)
+    elif system == MOVING_FOOT:
+        _moving_foot_rhs(x, u, p, dx, mat, vec)
     elif system == SIMPLEST_WALKER:
         simplest_walker_rhs(x, p, dx)
     else:
         rimless_wheel_rhs(x, p, dx)
+
+
+@njit(cache=True, inline='always')
+def _moving_foot_rhs(x, u, p, dx, mat, vec):
+    dd1, dd2, ddc, ddb, fx, fy = moving_foot_solve(x, u, p, mat, vec)
+    moving_foot_rates(x, u, p, dd1, dd2, ddc, ddb, fx, fy, dx)
+    return fx, fy
+
+
+@njit(cache=True, inline='always')
+def _moving_foot_guards(x, u, p, fx, fy, g):
+    """The guards of the moving-foot phase (see ``STICK``) from its ground reaction."""
+    th1, th2 = x[TH_ST], x[TH_SW]
+    pivot = x[PIVOT]
+    s1, c1 = sincos(th1)
+    _, c2 = sincos(th2)
+    _, ay, _, _ = ankle_kinematics(x, p)
+    L = p[LEG_LENGTH]
+    if pivot == PIVOT_FLAT:
+        g[HEEL_STRIKE] = -(th1 + th2)
+        g[BACK_LANDING] = th1 + th2
+    else:
+        g[HEEL_STRIKE] = g[BACK_LANDING] = ay + L * (c1 - c2)
+    g[HIP_GROUND] = ay + L * c1
+    g[LIFT_OFF] = fy
+    if x[SLIDE_DIR] != 0.0:
+        g[STICK] = x[SLIDE_DIR] * x[DFOOT_X]
+    else:
+        g[SLIP] = p[FRICTION] * fy - abs(fx)
+    u_ankle = u[U_STANCE_ANKLE]
+    g[ZMP_TOE] = p[FOOT_TOE] * fy + u_ankle if pivot == PIVOT_FLAT else (x[BETA] if pivot == PIVOT_TOE else 1.0)
+    g[ZMP_HEEL] = p[FOOT_HEEL] * fy - u_ankle if pivot == PIVOT_FLAT else (-x[BETA] if pivot == PIVOT_HEEL else 1.0)
 
 
 @njit(cache=True, inline='always')
@@ -134,6 +199,9 @@ def guards_and_rhs(system, x, u, p, g, dx, mat, vec):
         push_off_rates(x, u, dd1, dd2, ddb, dx)
         ffx, ffy, tx, ty = push_off_reactions_from(x, u, p, dd1, dd2, toe_x, toe_y)
         _push_off_guards(x, u, p, ffx, ffy, tx, ty, g)
+    elif system == MOVING_FOOT:
+        fx, fy = _moving_foot_rhs(x, u, p, dx, mat, vec)
+        _moving_foot_guards(x, u, p, fx, fy, g)
     else:
         guards_in(system, x, u, p, g, mat, vec)
         rhs_in(system, x, u, p, dx, mat, vec)
@@ -193,6 +261,9 @@ def guards_in(system, x, u, p, g, mat, vec):
         dd1, dd2, _, toe_x, toe_y = push_off_solve_in(x, u, p, mat, vec)
         ffx, ffy, tx, ty = push_off_reactions_from(x, u, p, dd1, dd2, toe_x, toe_y)
         _push_off_guards(x, u, p, ffx, ffy, tx, ty, g)
+    elif system == MOVING_FOOT:
+        _, _, _, _, fx, fy = moving_foot_solve(x, u, p, mat, vec)
+        _moving_foot_guards(x, u, p, fx, fy, g)
     elif system == SIMPLEST_WALKER:
         g[0] = -(th1 + th2)
         g[1] = math.cos(th1)
@@ -217,6 +288,14 @@ def guard_active_in(system, index, x, u, p, mat, vec):
             return x[TH_ST] > 0.0
         if system == SINGLE_SUPPORT and index == BACK_LANDING:
             return x[TH_ST] < 0.0 and x[DTH_ST] < 0.0
+        return True
+    if system == MOVING_FOOT:
+        # As in single support, and the swing ankle on the side it lands on (with a rolled stance foot the height
+        # guard also crosses where the swing foot scuffs).
+        if index == HEEL_STRIKE:
+            return x[TH_ST] > 0.0 and x[TH_SW] < x[TH_ST]
+        if index == BACK_LANDING:
+            return x[TH_ST] < 0.0 and x[DTH_ST] < 0.0 and x[TH_SW] > x[TH_ST]
         return True
     if system == PUSH_OFF and index == TOE_SLIP:
         dd1, dd2, _, toe_x, toe_y = push_off_solve_in(x, u, p, mat, vec)

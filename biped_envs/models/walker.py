@@ -21,10 +21,30 @@ Transitions, all located exactly inside the control step:
 - falls: hip on the ground, a stance foot lifting off, a contact leaving its friction cone (|F_x| > μ F_y), the
   centre of pressure leaving a foot, or a non-finite state.
 
+With ``foot_contact="slide_and_roll"`` (``params.FOOT_CONTACT``) a single-support stance foot whose reaction
+leaves its static friction cone, or whose centre of pressure would pass its toe or heel, does not fall: it enters
+- ``MOVING``: single support on a stance foot that slides (Coulomb friction μd F_y against the slip) and/or rolls on
+  its toe or heel (``compass_gait.moving_foot_solve``; 3 or 4 degrees of freedom). Its events:
+  - stick: the slip velocity returns to zero. The foot sticks if the reaction that sticking needs lies in the
+    static cone, else it slides on the other way. No impact: the velocity is continuous.
+  - the friction cone of a rolling, sticking foot's pivot is left: it starts to slide as well;
+  - a rolling foot's pitch returns to zero: it lands flat, a plastic impact that stops the ankle
+    (``compass_gait.contact_impact_rates``), and sticks; single support (``SINGLE``) goes on from there;
+  - the edge a rolled foot stands on unloads (its normal force reaches zero: the ankle torque turns the foot the
+    other way): the foot turns about its ankle onto its other edge, a plastic impact there (``_switch_edge``);
+  - heel strike and back landing as in ``SINGLE``, the conserved momenta counting the moving ankle's velocity
+    (``compass_gait.moving_heel_strike_rates``); the landing foot sticks flat. If the old stance foot does not
+    leave the ground the walker comes to rest on two flat feet (a rolled foot drops flat: a simplification).
+  Falls are then only real ones: the hip on the ground, the stance foot lifting off (a flat foot's normal force, or
+  both edges of a rolled one, unloaded), a non-finite state. Double
+  support (``PUSH_OFF``, ``REST``) keeps the rigid contact's falls.
+
 The walker's complete state is one float array (``N_WALKER``), so a batch of walkers is a 2-D array.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numba import njit
@@ -32,15 +52,27 @@ from numba import njit
 from biped_envs.models.compass_gait import (
     BETA,
     DBETA,
+    DFOOT_X,
     DTH_ST,
     DTH_SW,
+    FOOT_X,
     N_STATE,
+    PIVOT,
+    PIVOT_FLAT,
+    PIVOT_HEEL,
+    PIVOT_TOE,
+    SLIDE_DIR,
     TH_ST,
     TH_SW,
     TOE_X,
     U_STANCE_ANKLE,
     U_TRAILING_ANKLE,
+    ankle_kinematics,
+    contact_impact_rates,
     heel_strike_rates,
+    moving_foot_solve,
+    moving_heel_strike_rates,
+    pivot_offset,
     push_off_reactions_from,
     push_off_solve_in,
     rest_reactions,
@@ -56,7 +88,7 @@ from biped_envs.models.integrator import (
     new_workspace,
     prepare,
 )
-from biped_envs.models.params import FOOT_HEEL, FOOT_TOE, FRICTION, LEG_LENGTH
+from biped_envs.models.params import FOOT_CONTACT, FOOT_HEEL, FOOT_TOE, FRICTION, LEG_LENGTH, RIGID
 from biped_envs.models import systems as sy
 from biped_envs.models.trig import sincos
 
@@ -65,6 +97,7 @@ SINGLE = 0
 PUSH_OFF = 1
 REST = 2
 FALLEN = 3
+MOVING = 4  # single support on a sliding and/or rolling stance foot (foot_contact "slide_and_roll")
 
 # Fall reasons (``FALL_REASONS[code]`` is the string reported in ``info``).
 NOT_FALLEN = 0
@@ -83,8 +116,9 @@ STANCE_LEG = N_STATE + 3  # which physical leg (0 or 1) is the stance leg, for r
 FALL_REASON = N_STATE + 4
 POST_IMPACT = N_STATE + 5  # four entries: the state right after the last heel strike
 HEEL_STRUCK = N_STATE + 9  # a heel strike happened during the last control step
-SLIPPED = N_STATE + 10  # a contact left its friction cone during the last control step
-N_WALKER = N_STATE + 11
+SLIPPED = N_STATE + 10  # a contact left its friction cone (rigid) or a foot slid (slide_and_roll) in the last step
+SLID = N_STATE + 11  # distance the stance feet slid since reset, up to the start of the current sliding stretch
+N_WALKER = N_STATE + 12
 
 # A control step may contain several phase changes (e.g. toe-off then a quick heel strike); this bounds them so
 # that a chattering sequence cannot stall the step.
@@ -111,6 +145,48 @@ def come_to_rest(s):
     s[BETA] = 0.0
     s[DTH_ST] = 0.0
     s[DTH_SW] = 0.0
+    s[DBETA] = 0.0
+    _stance_foot_flat(s)
+
+
+@njit(cache=True, inline='always')
+def _stance_foot_flat(s):
+    """The stance foot flat and sticking (the moving-foot phase's entries at rest)."""
+    s[DFOOT_X] = 0.0
+    s[SLIDE_DIR] = 0.0
+    s[PIVOT] = PIVOT_FLAT
+
+
+@njit(cache=True)
+def _settle_slide(s):
+    """Move the contact point's displacement of the moving-foot phase into the stance position and the slid
+    distance (within a stretch of one slip direction the displacement is monotone: its size is the distance)."""
+    s[STANCE_X] += s[FOOT_X]
+    s[SLID] += abs(s[FOOT_X])
+    s[FOOT_X] = 0.0
+
+
+@njit(cache=True)
+def slip_distance(s):
+    """Distance the stance feet have slid since reset."""
+    return s[SLID] + abs(s[FOOT_X])
+
+
+@njit(cache=True)
+def _start_sliding(s, fx):
+    """The stance foot starts to slide against the reaction ``fx`` that sticking would need (the walker pushes the
+    ground the other way)."""
+    s[MODE] = MOVING
+    s[SLIDE_DIR] = -1.0 if fx > 0.0 else 1.0
+    s[DFOOT_X] = 0.0
+    s[SLIPPED] = 1.0
+
+
+@njit(cache=True)
+def _start_rolling(s, pivot):
+    s[MODE] = MOVING
+    s[PIVOT] = pivot
+    s[BETA] = 0.0
     s[DBETA] = 0.0
 
 
@@ -146,8 +222,33 @@ def _impact(s, p, direction):
 
 
 @njit(cache=True)
+def _moving_impact(s, p, direction):
+    """``_impact`` from the moving-foot phase: the momenta count the stance ankle's velocity (mirrored for a back
+    landing: x → −x), the stance position moves to where the ankle is, and the landing foot sticks flat. Returns
+    whether the old stance foot leaves the ground (its ankle's normal velocity is upward)."""
+    ax, _, vx, vy = ankle_kinematics(s, p)
+    w1, w2 = moving_heel_strike_rates(direction * s[TH_ST], direction * s[TH_SW], direction * s[DTH_ST],
+                                      direction * s[DTH_SW], direction * vx, vy, p)
+    offset = ax - s[FOOT_X]  # the ankle's offset from the contact point of a rolled foot
+    _settle_slide(s)
+    s[STANCE_X] += offset
+    _swap_legs(s, p)
+    s[DTH_ST] = direction * w1
+    s[DTH_SW] = direction * w2
+    s[BETA] = 0.0
+    s[DBETA] = 0.0
+    _stance_foot_flat(s)
+    s[MODE] = SINGLE
+    # The old stance ankle, now the swing ankle, relative to the landing one: L (sin θ1 − sin θ2, cos θ1 − cos θ2).
+    L = p[LEG_LENGTH]
+    s1, _ = sincos(s[TH_ST])
+    s2, _ = sincos(s[TH_SW])
+    return -L * s1 * s[DTH_ST] + L * s2 * s[DTH_SW] > 0.0
+
+
+@njit(cache=True)
 def _heel_strike(s, p):
-    lifts = _impact(s, p, 1.0)
+    lifts = _moving_impact(s, p, 1.0) if s[MODE] == MOVING else _impact(s, p, 1.0)
     s[STEPS] += 1.0
     s[HEEL_STRUCK] = 1.0
     s[POST_IMPACT] = s[TH_ST]
@@ -163,7 +264,8 @@ def _heel_strike(s, p):
 @njit(cache=True)
 def _back_landing(s, p):
     """A swing foot landing behind the rolling-back walker: the mirrored heel strike. Not a step."""
-    if not _impact(s, p, -1.0):  # the front foot would be driven into the ground: both feet stay down
+    lifts = _moving_impact(s, p, -1.0) if s[MODE] == MOVING else _impact(s, p, -1.0)
+    if not lifts:  # the front foot would be driven into the ground: both feet stay down
         come_to_rest(s)
 
 
@@ -202,7 +304,7 @@ def _leave_rest(s, u, p):
 def _violated_at_start(system, x, u, p, g, mat, vec):
     """A contact guard already negative under the new inputs (``g``: the guards at ``x``) fires at the start of
     the step."""
-    first = sy.LIFT_OFF if system == sy.SINGLE_SUPPORT else sy.TOE_OFF
+    first = sy.TOE_OFF if system == sy.PUSH_OFF else sy.LIFT_OFF
     for j in range(first, sy.n_guards(system)):
         if system == sy.PUSH_OFF and j == sy.HEEL_DOWN:
             continue
@@ -211,8 +313,8 @@ def _violated_at_start(system, x, u, p, g, mat, vec):
     return NO_EVENT
 
 
-@njit(cache=True)
-def _apply_event(s, system, event, p):
+@njit(cache=True, _nrt=False)
+def _apply_event(s, u, system, event, p, ws):
     if event == DIVERGED:
         _fall(s, FELL_DIVERGED)
     elif system == sy.SINGLE_SUPPORT:
@@ -224,10 +326,34 @@ def _apply_event(s, system, event, p):
             _fall(s, FELL_HIP_GROUND)
         elif event == sy.LIFT_OFF:
             _fall(s, FELL_LIFT_OFF)
+        elif p[FOOT_CONTACT] == RIGID:
+            _fall(s, FELL_SLIP if event == sy.SLIP else FELL_ZMP)
         elif event == sy.SLIP:
-            _fall(s, FELL_SLIP)
+            _start_sliding(s, single_support_reaction(s, u, p)[0])
         else:
-            _fall(s, FELL_ZMP)
+            _start_rolling(s, PIVOT_TOE if event == sy.ZMP_TOE else PIVOT_HEEL)
+    elif system == sy.MOVING_FOOT:
+        if event == sy.HEEL_STRIKE:
+            _heel_strike(s, p)
+        elif event == sy.BACK_LANDING:
+            _back_landing(s, p)
+        elif event == sy.HIP_GROUND:
+            _fall(s, FELL_HIP_GROUND)
+        elif event == sy.LIFT_OFF:
+            if s[PIVOT] == PIVOT_FLAT:
+                _fall(s, FELL_LIFT_OFF)
+            else:
+                _switch_edge(s, u, p, ws)
+        elif event == sy.STICK and s[SLIDE_DIR] != 0.0:
+            _stick(s, u, p, ws)
+        elif event == sy.SLIP:  # a rolling foot's pivot leaves its cone
+            s[SLIDE_DIR] = 0.0
+            _start_sliding(s, _moving_reaction(s, u, p, ws)[0])
+        elif s[PIVOT] == PIVOT_FLAT:  # a sliding foot's centre of pressure reaches its toe or heel
+            _settle_slide(s)
+            _start_rolling(s, PIVOT_TOE if event == sy.ZMP_TOE else PIVOT_HEEL)
+        else:
+            _land_flat(s, p, ws)
     else:
         if event == sy.TOE_OFF:
             s[MODE] = SINGLE
@@ -241,6 +367,69 @@ def _apply_event(s, system, event, p):
             _fall(s, FELL_SLIP)
         else:
             _fall(s, FELL_ZMP)
+
+
+@njit(cache=True, inline='always')
+def _moving_reaction(s, u, p, ws):
+    """The ground reaction (F_x, F_y) of the moving-foot phase at ``s``."""
+    _, _, _, _, fx, fy = moving_foot_solve(s, u, p, ws[WS_MAT:WS_MAT + 5, :5], ws[WS_VEC, :5])
+    return fx, fy
+
+
+@njit(cache=True, _nrt=False)
+def _stick(s, u, p, ws):
+    """The slip velocity has returned to zero: the foot sticks if the reaction that needs lies inside the static
+    cone (then a flat foot is back in plain single support), else it slides on the other way."""
+    _settle_slide(s)
+    s[DFOOT_X] = 0.0
+    s[SLIDE_DIR] = 0.0
+    fx, fy = _moving_reaction(s, u, p, ws)
+    if abs(fx) > p[FRICTION] * fy:
+        _start_sliding(s, fx)
+    elif s[PIVOT] == PIVOT_FLAT:
+        s[MODE] = SINGLE
+
+
+@njit(cache=True, _nrt=False)
+def _land_flat(s, p, ws):
+    """The rolling stance foot lands flat (``compass_gait.contact_impact_rates``) and sticks."""
+    w1, w2, _ = contact_impact_rates(s, p, PIVOT_FLAT, 0.0, ws[WS_MAT:WS_MAT + 5, :5], ws[WS_VEC, :5])
+    _settle_slide(s)
+    s[DTH_ST] = w1
+    s[DTH_SW] = w2
+    s[BETA] = 0.0
+    s[DBETA] = 0.0
+    _stance_foot_flat(s)
+    s[MODE] = SINGLE
+
+
+@njit(cache=True, _nrt=False)
+def _switch_edge(s, u, p, ws):
+    """The edge a rolled foot stands on unloads (the ankle torque turns the foot the other way): the massless foot
+    turns about the ankle until its other edge touches the ground, at once, and sticks there
+    (``compass_gait.contact_impact_rates``); the ankle stays where it is. A walker that the other edge cannot
+    carry either, or whose ankle is too high for it to reach, has lifted off."""
+    d0 = pivot_offset(s[PIVOT], p)
+    other = -s[PIVOT]
+    d1 = pivot_offset(other, p)
+    height = d0 * math.sin(s[BETA])
+    if d1 == 0.0 or abs(height) >= abs(d1):
+        _fall(s, FELL_LIFT_OFF)
+        return
+    beta = math.asin(height / d1)
+    w1, w2, dbeta = contact_impact_rates(s, p, other, beta, ws[WS_MAT:WS_MAT + 5, :5], ws[WS_VEC, :5])
+    _settle_slide(s)
+    # The stance position is where the ankle stands flat: the new edge's contact lies under the ankle.
+    s[STANCE_X] += (d0 - d0 * math.cos(s[BETA])) - (d1 - d1 * math.cos(beta))
+    s[DTH_ST] = w1
+    s[DTH_SW] = w2
+    s[BETA] = beta
+    s[DBETA] = dbeta
+    s[DFOOT_X] = 0.0
+    s[SLIDE_DIR] = 0.0
+    s[PIVOT] = other
+    if _moving_reaction(s, u, p, ws)[1] <= 0.0:
+        _fall(s, FELL_LIFT_OFF)
 
 
 @njit(cache=True)
@@ -264,7 +453,14 @@ def walker_step_ws(s, u, p, dt, max_substep, ws):
             if _leave_rest(s, u, p):
                 return
             continue
-        system = sy.SINGLE_SUPPORT if mode == SINGLE else sy.PUSH_OFF
+        if mode == SINGLE:
+            system = sy.SINGLE_SUPPORT
+        elif mode == PUSH_OFF:
+            system = sy.PUSH_OFF
+        else:
+            system = sy.MOVING_FOOT
+            if s[SLIDE_DIR] != 0.0:
+                s[SLIPPED] = 1.0
         prepare(system, x, u, p, ws)
         event = _violated_at_start(system, x, u, p, ws[WS_G0], ws[WS_MAT:WS_MAT + 5, :5], ws[WS_VEC, :5])
         elapsed = 0.0
@@ -273,7 +469,7 @@ def walker_step_ws(s, u, p, dt, max_substep, ws):
         t_left -= elapsed
         if event == NO_EVENT:
             return
-        _apply_event(s, system, event, p)
+        _apply_event(s, u, system, event, p, ws)
 
 
 @njit(cache=True, inline='always')
@@ -305,6 +501,12 @@ def contact_summary_ws(s, u, p, ws):
     if mode == SINGLE:
         _, fy = single_support_reaction(s, u, p)
         return single_support_zmp(fy, tau_front, p)
+    if mode == MOVING:
+        _, fy = _moving_reaction(s, u, p, ws)
+        if s[PIVOT] == PIVOT_FLAT:
+            return single_support_zmp(fy, tau_front, p)
+        # On its toe or heel: the centre of pressure is at that edge, below the ankle by d0 cos β.
+        return pivot_offset(s[PIVOT], p) * math.cos(s[BETA]), False
     if mode == PUSH_OFF:
         dd1, dd2, _, toe_x, toe_y = push_off_solve_in(s, u, p, ws[WS_MAT:WS_MAT + 5, :5], ws[WS_VEC, :5])
         _, ffy, _, ty = push_off_reactions_from(s, u, p, dd1, dd2, toe_x, toe_y)
