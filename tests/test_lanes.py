@@ -86,6 +86,19 @@ def _recorded_batch(num_envs=500, steps=150, seed=0):
     return np.concatenate(states), np.concatenate(inputs)
 
 
+def test_with_sliding_and_rolling_feet_the_blocks_still_step_what_walker_step_alone_does_bit_for_bit(recorded_batch):
+    """The blocks take only plain single-support steps; the walkers whose feet start to slide or roll, and those
+    already doing so, are left to walker_step."""
+    S, U = recorded_batch
+    p = CompassGaitParams(foot_contact="slide_and_roll").as_array()
+    alone, side_by_side = S.copy(), S.copy()
+    for _ in range(3):
+        batch._step_rows_one_by_one(alone, U, p, 0.01, 0.01)
+        _step_blocks(side_by_side, U, p, 0.01, 0.01)
+    assert np.array_equal(alone, side_by_side, equal_nan=True)
+    assert (alone[:, wk.MODE] == wk.MOVING).sum() > 50
+
+
 @pytest.mark.parametrize("dt, max_substep", [(0.01, 0.01), (0.004, 0.01), (0.02, 0.01)])
 def test_walkers_stepped_side_by_side_are_those_stepped_alone_bit_for_bit(dt, max_substep, recorded_batch):
     S, U = recorded_batch

@@ -64,16 +64,23 @@ def test_make_vec_builds_the_batched_env_with_same_step_autoreset(env_id):
     assert obs.shape == (5, 8) and rewards.shape == terminated.shape == truncated.shape == (5,)
 
 
-# (env, kwargs, torque scale of the random half, and the least heel strikes and falls the run must go through)
-@pytest.mark.parametrize("env_id, kwargs, scale, min_strikes, min_falls", [
-    ("biped_envs/CompassGaitPassive-v0", {"max_episode_steps": 150}, 1.0, 10, 3),
-    ("biped_envs/CompassGaitWalk-v0", {"max_episode_steps": 100}, 1.0, 3, 10),
-    ("biped_envs/CompassGaitStart-v0", {"max_episode_steps": 80}, 1.0, 5, 5),
+SLIDE_AND_ROLL = {"foot_contact": "slide_and_roll"}
+
+
+# (env, kwargs, torque scale of the random half, and the least heel strikes, falls and steps with a sliding or
+# rolling stance foot the run must go through)
+@pytest.mark.parametrize("env_id, kwargs, scale, min_strikes, min_falls, min_moving", [
+    ("biped_envs/CompassGaitPassive-v0", {"max_episode_steps": 150}, 1.0, 10, 3, 0),
+    ("biped_envs/CompassGaitWalk-v0", {"max_episode_steps": 100}, 1.0, 3, 10, 0),
+    ("biped_envs/CompassGaitStart-v0", {"max_episode_steps": 80}, 1.0, 5, 5, 0),
     ("biped_envs/CompassGaitRecover-v0", {"push_interval": 0.3, "stop_probability": 0.3, "max_episode_steps": 150},
-     0.2, 5, 1),
+     0.2, 5, 1, 0),
+    ("biped_envs/CompassGaitWalk-v0", {"max_episode_steps": 100, **SLIDE_AND_ROLL}, 1.0, 3, 0, 20),
+    ("biped_envs/CompassGaitPassive-v0", {"max_episode_steps": 150, "friction": 0.15, **SLIDE_AND_ROLL}, 1.0, 5, 0,
+     20),
 ])
 def test_every_env_of_the_batch_follows_gym_make_with_seed_plus_its_index(env_id, kwargs, scale, min_strikes,
-                                                                          min_falls):
+                                                                          min_falls, min_moving):
     num_envs, seed = 6, 11
     ours = gym.make_vec(env_id, num_envs=num_envs, **kwargs)
     reference = SyncVectorEnv([lambda: gym.make(env_id, **kwargs) for _ in range(num_envs)],
@@ -83,7 +90,7 @@ def test_every_env_of_the_batch_follows_gym_make_with_seed_plus_its_index(env_id
     assert np.max(np.abs(obs - ref_obs)) <= AGREEMENT_TOL
     _assert_infos_agree(infos, ref_infos, "reset")
     rng = np.random.default_rng(0)
-    heel_strikes = falls = resets = 0
+    heel_strikes = falls = resets = moving = 0
     for t in range(300):
         actions = _actions(rng, num_envs, scale)
         step, ref_step = ours.step(actions), reference.step(actions)
@@ -92,10 +99,11 @@ def test_every_env_of_the_batch_follows_gym_make_with_seed_plus_its_index(env_id
         assert np.array_equal(step[2], ref_step[2]) and np.array_equal(step[3], ref_step[3]), f"ends at step {t}"
         _assert_infos_agree(step[4], ref_step[4], f"step {t}")
         heel_strikes += int(step[4]["heel_strike"].sum())
+        moving += int((step[4]["slip"] | (step[4]["stance_foot_pitch"] != 0.0)).sum())
         falls += int(step[2].sum())
         resets += int((step[2] | step[3]).sum())
     # The comparison went through the events it is meant to check.
-    assert heel_strikes >= min_strikes and falls >= min_falls and resets > falls
+    assert heel_strikes >= min_strikes and falls >= min_falls and resets > falls and moving >= min_moving
 
 
 def _generic(task_name: str, **kwargs):
@@ -105,20 +113,22 @@ def _generic(task_name: str, **kwargs):
 
 # (task, its parameters, torque scale of the random half): each exercises the kernels' reward and success branches.
 KERNEL_CASES = [
-    ("Passive", {}, 1.0),
-    ("Walk", {}, 1.0),
-    ("Start", {}, 1.0),
-    ("Recover", {"push_interval": 0.3, "stop_probability": 0.3}, 0.2),
+    ("Passive", {}, 1.0, {}),
+    ("Walk", {}, 1.0, {}),
+    ("Start", {}, 1.0, {}),
+    ("Recover", {"push_interval": 0.3, "stop_probability": 0.3}, 0.2, {}),
+    ("Walk", {}, 1.0, SLIDE_AND_ROLL),
 ]
 
 
-@pytest.mark.parametrize("task, task_kwargs, scale", KERNEL_CASES)
-def test_the_kernels_rewards_and_infos_are_the_task_methods_bit_for_bit(task, task_kwargs, scale):
+@pytest.mark.parametrize("task, task_kwargs, scale, env_kwargs", KERNEL_CASES)
+def test_the_kernels_rewards_and_infos_are_the_task_methods_bit_for_bit(task, task_kwargs, scale, env_kwargs):
     """The fused step (tasks' kernels, batch.env_outputs_row) against the generic path, which calls the task's
     methods and walker_info on arrays: the same numbers to the last bit, autoresets included."""
     num_envs, seed = 6, 3
-    fused = CompassGaitVectorEnv(num_envs, max_episode_steps=120, task=TASKS[task](**task_kwargs))
-    generic = CompassGaitVectorEnv(num_envs, max_episode_steps=120, task=_generic(task, **task_kwargs))
+    fused = CompassGaitVectorEnv(num_envs, max_episode_steps=120, task=TASKS[task](**task_kwargs), **env_kwargs)
+    generic = CompassGaitVectorEnv(num_envs, max_episode_steps=120, task=_generic(task, **task_kwargs),
+                                   **env_kwargs)
     assert fused.task.kernel_coefficients() is not None and generic.task.kernel_coefficients() is None
     fused.reset(seed=seed)
     generic.reset(seed=seed)
@@ -149,12 +159,12 @@ def _assert_infos_identical(ours: dict, reference: dict, where: str) -> None:
         assert np.array_equal(value[present], ref[present], equal_nan=ref.dtype != object), f"{where}: {key}"
 
 
-@pytest.mark.parametrize("task, task_kwargs, scale", KERNEL_CASES)
-def test_the_single_env_reports_what_the_task_methods_give(task, task_kwargs, scale):
+@pytest.mark.parametrize("task, task_kwargs, scale, env_kwargs", KERNEL_CASES)
+def test_the_single_env_reports_what_the_task_methods_give(task, task_kwargs, scale, env_kwargs):
     """The single env's kernel path (batch.env_outputs_row on its walker) against its path through the task's
     methods and walker_info: the same reward and info, with the same Python types."""
-    fused = CompassGaitEnv(task=TASKS[task](**task_kwargs))
-    generic = CompassGaitEnv(task=_generic(task, **task_kwargs))
+    fused = CompassGaitEnv(task=TASKS[task](**task_kwargs), **env_kwargs)
+    generic = CompassGaitEnv(task=_generic(task, **task_kwargs), **env_kwargs)
     rng = np.random.default_rng(2)
     for episode in range(3):
         _, info = fused.reset(seed=episode)
