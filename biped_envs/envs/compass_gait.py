@@ -27,6 +27,7 @@ from biped_envs.models.compass_gait import (
     U_PUSH_X,
     U_TRAILING_ANKLE,
     WORK,
+    ankle_kinematics,
 )
 from biped_envs.models.params import CompassGaitParams, check_range
 from biped_envs.tasks import EpisodeSummary, Start, StepOutcome, Task, make_task, validated_gait_state
@@ -363,10 +364,15 @@ class CompassGaitEnv(gym.Env):
             self._renderer = WalkerRenderer(self.render_mode, self.metadata["render_fps"])
         s, L = self._state, self.params.leg_length
         stance_ankle = np.array([s[wk.STANCE_X], 0.0])
+        pitch = 0.0
+        if s[wk.MODE] == wk.MOVING:  # the sliding or rolling stance foot: its ankle has moved
+            stance_ankle += ankle_kinematics(s, self._p)[:2]
+            pitch = s[BETA]
         hip = stance_ankle + L * np.array([math.sin(s[TH_ST]), math.cos(s[TH_ST])])
         swing_ankle = hip - L * np.array([math.sin(s[TH_SW]), math.cos(s[TH_SW])])
         heel, toe = self.params.ankle_from_heel, self.params.toe_length
-        stance_foot = (stance_ankle - [heel, 0.0], stance_ankle + [toe, 0.0])
+        along = np.array([math.cos(pitch), -math.sin(pitch)])  # heel to toe
+        stance_foot = (stance_ankle - heel * along, stance_ankle + toe * along)
         if s[wk.MODE] == wk.PUSH_OFF:  # the rear foot pitched about its toe
             toe_point = np.array([s[wk.STANCE_X] + s[wk.TOE_X], 0.0])
             direction = np.array([-math.cos(s[BETA]), math.sin(s[BETA])])
