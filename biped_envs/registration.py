@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from biped_envs.envs.mujoco_ids import register_mujoco_envs, register_versions
 
+#: What each version changes in the analytic walker itself: v1's feet slide and roll (biped_envs.models.walker).
+ANALYTIC_VERSION_KWARGS = {1: {"foot_contact": "slide_and_roll"}}
 ANALYTIC_TASKS = {
     "Passive": 1000,
     "Walk": 1000,
@@ -17,5 +19,6 @@ def register_envs() -> None:
     for task, max_steps in ANALYTIC_TASKS.items():
         # gym.make_vec(env_id, num_envs=n) builds the batched env: one kernel steps all n walkers.
         register_versions(f"biped_envs/CompassGait{task}-v0", "biped_envs.envs.compass_gait:CompassGaitEnv",
-                          {"task": task}, max_steps, vector_entry_point="biped_envs.vector:CompassGaitVectorEnv")
+                          {"task": task}, max_steps, ANALYTIC_VERSION_KWARGS,
+                          vector_entry_point="biped_envs.vector:CompassGaitVectorEnv")
     register_mujoco_envs()

@@ -43,13 +43,16 @@ def versioned_id(env_id: str, version: int) -> str:
     return f"{env_id.removesuffix('-v0')}-v{version}"
 
 
-def register_versions(env_id: str, entry_point: str, kwargs: dict, max_episode_steps: int, **spec) -> None:
+def register_versions(env_id: str, entry_point: str, kwargs: dict, max_episode_steps: int,
+                      walker_version_kwargs: dict[int, dict] | None = None, **spec) -> None:
     """Register the ``-v0`` ID ``env_id`` in every version of ``VERSION_KWARGS`` (those already registered are left as
-    they are); ``spec``: further arguments of Gymnasium's ``register``."""
+    they are); ``walker_version_kwargs``: what a version changes in this walker's own kwargs (version → kwargs);
+    ``spec``: further arguments of Gymnasium's ``register``."""
     for version, extra in VERSION_KWARGS.items():
         name = versioned_id(env_id, version)
         if name not in registry:
-            register(id=name, entry_point=entry_point, kwargs={**kwargs, **extra},
+            walker_extra = (walker_version_kwargs or {}).get(version, {})
+            register(id=name, entry_point=entry_point, kwargs={**kwargs, **extra, **walker_extra},
                      max_episode_steps=max_episode_steps, **spec)
 
 
