@@ -103,6 +103,22 @@ def time_to_reach(curve: dict, target: float) -> tuple[float, float]:
     return float(curve["timesteps"][reached[0]]), float(curve["seconds"][reached[0]])
 
 
+#: A learning curve has levelled off when its last ``PLATEAU_WINDOW`` evaluations' mean success is within
+#: ``PLATEAU_TOLERANCE`` of the mean of the ``PLATEAU_WINDOW`` before them (and success is logged at all).
+PLATEAU_WINDOW = 3
+PLATEAU_TOLERANCE = 0.05
+
+
+def has_plateaued(curve: dict) -> bool:
+    """Whether the evaluation success of ``curve`` (``learning_curve``) has stopped changing: the criterion of
+    ``PLATEAU_WINDOW`` and ``PLATEAU_TOLERANCE``. A run too short for two windows has not."""
+    success = np.asarray(curve["success"], dtype=float)
+    if len(success) < 2 * PLATEAU_WINDOW or not np.all(np.isfinite(success[-2 * PLATEAU_WINDOW:])):
+        return False
+    last, before = success[-PLATEAU_WINDOW:].mean(), success[-2 * PLATEAU_WINDOW:-PLATEAU_WINDOW].mean()
+    return bool(abs(last - before) <= PLATEAU_TOLERANCE + 1e-12)
+
+
 def success_vs_push(specs, env_id: str, forces, episodes: int, env_kwargs: dict) -> list[dict]:
     rows = []
     for force in forces:
@@ -214,7 +230,8 @@ def _evaluate(specs: list[PolicySpec], env_id: str, episodes: int, out: Path, en
             steps, seconds = time_to_reach(curve, best_rule)
             reach_rows.append({"policy": label, "run": run_index, "run_path": str(run), "target": best_rule,
                                "timesteps": steps, "seconds": seconds,
-                               "budget_timesteps": float(curve["timesteps"][-1])})
+                               "budget_timesteps": float(curve["timesteps"][-1]),
+                               "plateaued": has_plateaued(curve)})
     push_rows = []
     if push_forces:
         push_rows = success_vs_push(specs, env_id, push_forces, push_episodes, env_kwargs)
@@ -270,15 +287,17 @@ def write_markdown(path: Path, env_id, env_kwargs, episodes, first_seed, summary
                      f"{row['zmp_violations']:.3f} | {row['slip_rate']:.2f} |")
     if reach_rows:
         lines += ["", "## Time for PPO to reach the best rule's success rate", "",
-                  "From EvalCallback's periodic evaluations during training (their own seeds and episode count).",
-                  "", "| run | target | timesteps | wall time (s) | budget (timesteps) |",
-                  "| --- | --- | --- | --- | --- |"]
+                  "From EvalCallback's periodic evaluations during training (their own seeds and episode count). "
+                  f"Plateaued: the mean success of the last {PLATEAU_WINDOW} evaluations is within "
+                  f"{PLATEAU_TOLERANCE} of the {PLATEAU_WINDOW} before them.",
+                  "", "| run | target | timesteps | wall time (s) | budget (timesteps) | plateaued |",
+                  "| --- | --- | --- | --- | --- | --- |"]
         for row in reach_rows:
             steps = ("– (no rule succeeds)" if not row["target"] > 0 else
                      "not reached" if not math.isfinite(row["timesteps"]) else f"{row['timesteps']:.0f}")
             wall = "–" if not math.isfinite(row["seconds"]) else f"{row['seconds']:.0f}"
             lines.append(f"| {row['run_path']} | {row['target']:.2f} | {steps} | {wall} | "
-                         f"{row['budget_timesteps']:.0f} |")
+                         f"{row['budget_timesteps']:.0f} | {'yes' if row['plateaued'] else 'no'} |")
     lines += ["", "![learning curves](learning_curves.png)", "", "![phase portraits](phase_portraits.png)", "",
               "![ZMP traces](zmp_traces.png)"]
     if push_rows:

@@ -116,3 +116,20 @@ def test_bad_training_arguments_raise_value_error(tmp_path):
     with pytest.raises(ValueError, match="n_steps"):  # refused by PPO itself, once the envs are built
         train(ENV, timesteps=10, hyperparams={**tiny_hyperparams(), "n_steps": 0}, out=tmp_path / "f")
     assert not [p.name for p in tmp_path.glob("*/*") if p.name != ".lock"]  # no half-made run folder
+
+
+def _curve(success):
+    return {"timesteps": np.arange(1, len(success) + 1) * 1000, "success": np.asarray(success, dtype=float),
+            "seconds": np.full(len(success), np.nan)}
+
+
+def test_a_learning_curve_has_plateaued_when_its_last_window_matches_the_one_before():
+    from agents.evaluate import has_plateaued
+
+    assert has_plateaued(_curve([0.0, 0.2, 0.9, 0.9, 1.0, 0.9, 0.9, 1.0]))  # windows 0.933 and 0.933
+    assert has_plateaued(_curve([0.0, 0.0, 0.0, 0.0, 0.0, 0.0]))  # flat at zero is a plateau too
+    assert not has_plateaued(_curve([0.0, 0.1, 0.2, 0.3, 0.4, 0.5]))  # 0.4 against 0.1: still rising
+    assert not has_plateaued(_curve([0.5, 0.5, 0.5, 0.6, 0.6, 0.6]))  # 0.6 against 0.5: beyond 0.05
+    assert has_plateaued(_curve([0.5, 0.5, 0.5, 0.55, 0.55, 0.55]))  # exactly 0.05 apart: within
+    assert not has_plateaued(_curve([1.0, 1.0, 1.0, 1.0, 1.0]))  # too short for two windows
+    assert not has_plateaued(_curve([np.nan] * 6))  # no success logged

@@ -162,3 +162,20 @@ def test_a_killed_trial_is_retried_and_a_killed_sweep_resumes_without_redoing_fi
     assert learner_row["status"] == "ok" and 2048 <= learner_row["resumed_from"] < 6144
     # its budget, or up to a rollout past it where a resume's checkpoint lay inside a rollout
     assert 6144 <= learner_row["timesteps"] < 6144 + 1024
+
+
+@pytest.mark.parametrize("name", ["results.yml", "fair.yml"])
+def test_the_shipped_sweep_files_load_and_name_only_registered_envs_and_known_controllers(name):
+    import gymnasium as gym
+
+    import rule_baselines
+    from agents.runfolder import ALGOS
+
+    sweep = load_sweep(Path(__file__).parent.parent / "sweeps" / name)
+    assert sweep.trials
+    for trial in sweep.trials:
+        assert trial.env_id in gym.registry
+        if trial.is_rule:
+            assert trial.controller.split(":", 1)[1] in rule_baselines.RULES
+        else:
+            assert trial.controller in ALGOS

@@ -1,0 +1,30 @@
+# The fair rules-vs-learning comparison of issue 14: every walker and task at -v1 (rewards that pay walking, not
+# standing; the analytic feet slide and roll), the rules against plain PPO, residual PPO (the rule plus a learned
+# correction) and PPO warm-started by cloning the rule, with 5 training seeds each. Budgets are the most each
+# learner may take; the report states, per run, whether its evaluation curve has levelled off (agents/evaluate.py).
+# Sized for a cluster: about 200 learner trials of 1-2 M steps (`--backend ray --address ...`, README); resumable.
+out: runs/sweeps/fair
+seeds: [0, 1, 2, 3, 4]
+episodes: 50
+first_seed: 10000
+groups:
+  - {envs: [biped_envs/CompassGaitPassive-v1], controllers: [rule:passive, rule:thesis, ppo], budgets: [5.0e+5]}
+  - {envs: [biped_envs/CompassWalkerPassive-v1], controllers: [rule:passive, rule:thesis, ppo], budgets: [5.0e+5]}
+  - envs: [biped_envs/CompassGaitWalk-v1, biped_envs/CompassGaitRecover-v1, biped_envs/CompassWalkerWalk-v1,
+           biped_envs/CompassWalkerRecover-v1]
+    controllers: [rule:thesis, rule:virtual_gravity, ppo, residual_ppo, bc_ppo]
+    budgets: [2.0e+6]
+  - envs: [biped_envs/CompassGaitStart-v1]
+    controllers: [rule:thesis, rule:ankle_push_off, ppo, residual_ppo, bc_ppo]
+    budgets: [2.0e+6]
+  - envs: [biped_envs/FootedWalkerWalk-v1, biped_envs/FootedWalkerRecover-v1, biped_envs/KneeWalkerWalk-v1,
+           biped_envs/KneeWalkerRecover-v1, biped_envs/TorsoWalkerWalk-v1, biped_envs/TorsoWalkerRecover-v1]
+    controllers: [rule:thesis, rule:virtual_gravity, ppo, residual_ppo, bc_ppo]
+    budgets: [2.0e+6]
+  - envs: [biped_envs/FootedWalkerStart-v1, biped_envs/KneeWalkerStart-v1, biped_envs/TorsoWalkerStart-v1]
+    controllers: [rule:thesis, rule:ankle_push_off, ppo, residual_ppo, bc_ppo]
+    budgets: [2.0e+6]
+report:
+  out: docs/results_v1
+  episodes: 50
+  push_forces: [0, 20, 40, 60, 80, 100]
