@@ -175,6 +175,15 @@ def _leave_rest(s, u, p):
     if rfy <= 0.0:  # the rear foot is unloaded: it lifts and the walker stands on the front foot
         s[MODE] = SINGLE
         return False
+    rear_cop_times_n = -u[U_TRAILING_ANKLE]
+    # Before the front foot's unloading: a rear foot that cannot stay flat turns about its toe whatever the front
+    # foot does, and the four-bar's dynamics decide whether the front foot then lifts.
+    if rear_cop_times_n > toe * rfy:  # the rear centre of pressure would pass the toe: the heel rises
+        s[MODE] = PUSH_OFF
+        s[BETA] = 0.0
+        s[DBETA] = 0.0
+        s[TOE_X] = _swing_ankle_x(s, p) + toe
+        return False
     if ffy <= 0.0:  # the front foot lifts: the rear leg becomes the stance leg
         _swap_legs(s, p)
         s[MODE] = SINGLE
@@ -184,13 +193,6 @@ def _leave_rest(s, u, p):
         return False
     if not (-heel * ffy <= -u[U_STANCE_ANKLE] <= toe * ffy):
         _fall(s, FELL_ZMP)
-        return False
-    rear_cop_times_n = -u[U_TRAILING_ANKLE]
-    if rear_cop_times_n > toe * rfy:  # the rear centre of pressure would pass the toe: the heel rises
-        s[MODE] = PUSH_OFF
-        s[BETA] = 0.0
-        s[DBETA] = 0.0
-        s[TOE_X] = _swing_ankle_x(s, p) + toe
         return False
     if rear_cop_times_n < -heel * rfy:
         _fall(s, FELL_ZMP)
