@@ -1,4 +1,4 @@
-"""Cross-validate the four-bar push-off (thesis ch. 6.5, MuJoCo in ADAMS' place): analytic model against MuJoCo.
+"""The four-bar push-off (thesis ch. 6.5, Figs. 6.5–6.9, MuJoCo in ADAMS' place): analytic model against MuJoCo.
 
 From rest on two flat feet, legs ``half_angle`` either side of the normal, the same constant rear-ankle torque
 (``torque_factor`` × the onset torque, which puts the rear centre of pressure at the toe) drives the analytic
@@ -8,6 +8,8 @@ friction cone. It compares, like thesis Figs. 6.5–6.9, the link angles (front 
 angular accelerations, both ground reactions, and the slip condition |R_x| − μ R_y of both contacts.
 
     python scripts/crossval_four_bar.py [--half-angle 0.2] [--torque-factor 1.2] [--plot docs/crossval_four_bar.png]
+
+(``python -m biped_envs.reproduce`` puts the default case on the reproduction page.)
 
 Models. The analytic walker is ``CompassGaitParams()`` (massless feet 0.30 m long, the ankle mid-foot). The MuJoCo
 walker is ``MujocoWalker("footed", ankle_from_heel=0.15, foot_mass=0.005)``: the same ankle position (the MuJoCo
@@ -22,7 +24,6 @@ accelerations and contact forces belong to the same state as the angles.
 
 from __future__ import annotations
 
-import argparse
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -278,21 +279,26 @@ def run(half_angle: float, torque_factor: float):
     return params, torque, analytic, mujoco_record, compare(analytic, mujoco_record, params.friction)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--half-angle", type=float, default=0.2, help="rad, each leg from the normal at rest")
-    parser.add_argument("--torque-factor", type=float, default=1.2, help="rear-ankle torque / onset torque")
-    parser.add_argument("--plot", type=Path, default=Path("docs/crossval_four_bar.png"))
-    args = parser.parse_args()
-    params, torque, analytic, mujoco_record, comparison = run(args.half_angle, args.torque_factor)
-    print(f"half-angle {args.half_angle} rad, rear-ankle torque {torque:.2f} N·m "
-          f"({args.torque_factor} × onset {onset_torque(params, args.half_angle):.2f} N·m)")
-    print(comparison_table(analytic, mujoco_record, comparison))
-    plot_comparison(analytic, mujoco_record, params.friction, args.plot,
-                    f"Four-bar push-off from rest (half-angle {args.half_angle} rad, rear ankle "
-                    f"{torque:.1f} N·m): analytic vs MuJoCo footed walker")
-    print(f"plotted in {args.plot}")
+def four_bar_section(section, out: Path, fast: bool) -> None:
+    """The default case (half-angle 0.2, 1.2 × the onset torque) on the reproduction page."""
+    from biped_envs.reproduce.page import REPRODUCED
 
-
-if __name__ == "__main__":
-    main()
+    half_angle, factor = 0.2, 1.2
+    params, torque, analytic, mujoco_record, c = run(half_angle, factor)
+    plot_comparison(analytic, mujoco_record, params.friction, out / "fig_6_5_four_bar.png",
+                    f"Four-bar push-off from rest (half-angle {half_angle} rad, rear ankle {torque:.1f} N·m): "
+                    "analytic vs MuJoCo footed walker")
+    section.blocks.append("![Figs. 6.5–6.9](fig_6_5_four_bar.png)\n\n*Figs. 6.5–6.9: link angles, angular "
+                          "accelerations, both ground reactions and the slip condition, analytic four-bar against "
+                          "the MuJoCo footed walker (MuJoCo in ADAMS' place)*")
+    section.text("```\n" + comparison_table(analytic, mujoco_record, c) + "\n```")
+    section.numbers.update(four_bar_angle_deg=c.angle_deg, four_bar_phase_fraction=c.phase_fraction,
+                           four_bar_reaction=max(c.front_reaction, c.rear_reaction))
+    weight = params.total_mass * params.gravity
+    section.claim("6.5, Figs. 6.5–6.9", "the derived four-bar and the dynamic simulation agree (angles, "
+                  "accelerations, reactions, slip condition)", "almost equal",
+                  f"angles within {c.angle_deg:.2f}°, accelerations {c.acceleration:.2f} rad/s², reactions "
+                  f"{max(c.front_reaction, c.rear_reaction):.2f} N ({100 * max(c.front_reaction, c.rear_reaction) / weight:.1f} % "
+                  "of the weight)", "", REPRODUCED,
+                  f"MuJoCo's soft contact in ADAMS' place; the phase ends in a front-foot slip ({analytic.end}) after "
+                  f"{analytic.times[-1]:.3f} s")

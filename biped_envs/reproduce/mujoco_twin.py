@@ -6,13 +6,14 @@ both models' stance and swing leg angles over time.
 
     python scripts/crossval_passive_compass.py [--steps 20] [--slope-deg 3] [--plot runs/crossval_passive_compass.png]
 
+(``python -m biped_envs.reproduce`` puts the 3° case on the reproduction page.)
+
 The MuJoCo step period is the mean time between heel strikes (each known to one 0.01 s control step, so the mean
 over n steps to 0.01/n s); the step length is the mean advance of the stance foot per heel strike.
 """
 
 from __future__ import annotations
 
-import argparse
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -162,21 +163,18 @@ def plot_leg_angles(analytic: WalkRecord, mujoco: WalkRecord, path: Path) -> Non
     plt.close(fig)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=20, help="heel strikes to compare")
-    parser.add_argument("--slope-deg", type=float, default=3.0)
-    parser.add_argument("--plot", type=Path, default=Path("runs/crossval_passive_compass.png"))
-    args = parser.parse_args()
-    slope = math.radians(args.slope_deg)
-    gait = analytic_passive_gait(slope)
-    print(f"analytic limit cycle on {args.slope_deg:g}°: (θ_st, θ_sw, θ̇_st, θ̇_sw) = "
-          f"({', '.join(f'{v:.4f}' for v in gait.state)})")
-    mujoco = mujoco_passive_walk(gait.state, slope, args.steps)
-    print(comparison_table(gait, mujoco))
-    plot_leg_angles(analytic_passive_walk(gait, args.steps), mujoco, args.plot)
-    print(f"leg angles plotted in {args.plot}")
+def mujoco_twin_section(section, out: Path, fast: bool) -> None:
+    """The MuJoCo compass twin walking passively from the analytic 3° limit cycle, on the reproduction page."""
+    from biped_envs.reproduce.page import REPRODUCED
 
-
-if __name__ == "__main__":
-    main()
+    steps = 5 if fast else 20
+    gait = analytic_passive_gait(math.radians(3.0))
+    walk = mujoco_passive_walk(gait.state, math.radians(3.0), steps)
+    plot_leg_angles(analytic_passive_walk(gait, steps), walk, out / "mujoco_twin_passive.png")
+    section.blocks.append("![passive twin](mujoco_twin_passive.png)\n\n*The MuJoCo compass twin against the "
+                          "analytic compass gait, passive on 3° from its limit cycle*")
+    section.text("```\n" + comparison_table(gait, walk) + "\n```")
+    section.numbers.update(twin_steps=walk.steps, twin_period_error=walk.period / gait.period - 1)
+    section.claim("3.5 (MuJoCo twin)", "the passive gait walks in a general-purpose simulator too", "—",
+                  f"{walk.steps} steps{' (fell)' if walk.fell else ''}, period {100 * (walk.period / gait.period - 1):+.2f} %",
+                  "", REPRODUCED if not walk.fell else "not reproduced", "soft contact; no impact law in MuJoCo")
