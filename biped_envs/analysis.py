@@ -203,3 +203,55 @@ def energy_lost_per_step(z: np.ndarray, params: CompassGaitParams) -> float:
     th1, th2, dth1, dth2 = out[TH_ST], out[TH_SW], out[DTH_ST], out[DTH_SW]
     w1, w2 = heel_strike_rates(th1, th2, dth1, dth2, p)
     return kinetic_energy(th1, th2, dth1, dth2, p) - kinetic_energy(th2, th1, w1, w2, p)
+
+
+def basin_of_attraction(envs, z_star: np.ndarray, starts: np.ndarray, policy=None, control_steps: int = 1000,
+                        tol: float = 1e-2) -> np.ndarray:
+    """Which section points of ``starts`` (rows) a batched env (``gym.make_vec``, one env per start) carries to the
+    fixed point ``z_star``: walked ``control_steps`` without an episode end, last post-impact point within ``tol``.
+
+    Each env starts at its row through ``reset(options={"init_state": states})``; ``policy`` has SB3's ``predict``
+    on the batch of observations (zero action when None).
+    """
+    starts = np.asarray(starts, dtype=float)
+    n = len(starts)
+    if envs.num_envs != n:
+        raise ValueError(f"envs must have one env per start ({n}), got num_envs={envs.num_envs}")
+    states = np.column_stack([starts[:, 0], -starts[:, 0], starts[:, 1], starts[:, 2]])
+    obs, _ = envs.reset(seed=0, options={"init_state": states})
+    alive = np.ones(n, dtype=bool)
+    last = np.full((n, 3), np.nan)
+    zero = np.zeros((n,) + envs.single_action_space.shape, dtype=np.float32)
+    for _ in range(control_steps):
+        action = zero if policy is None else policy.predict(obs, deterministic=True)[0]
+        obs, _, terminated, truncated, info = envs.step(action)
+        struck = alive & np.asarray(info["heel_strike"], dtype=bool)
+        last[struck] = state_to_section(np.asarray(info["post_impact_state"])[struck].T).T
+        alive &= ~(np.asarray(terminated) | np.asarray(truncated))
+    return alive & (np.max(np.abs(last - z_star), axis=1) < tol)
+
+
+def smallest_falling_kick(stepper: Stepper, z_star: np.ndarray, steps: int, iterations: int = 16,
+                          max_kick: float = 2.0) -> tuple[float, float]:
+    """The smallest forward and backward change of θ̇_st at the section point ``z_star`` (rad/s) after which the
+    walker falls within ``steps`` steps, by bisection in [0, ``max_kick``] (inf where even ``max_kick`` does not
+    make it fall)."""
+    def falls(kick: float) -> bool:
+        z = z_star + np.array([0.0, kick, 0.0])
+        for _ in range(steps):
+            z = stepper(z)
+            if not np.all(np.isfinite(z)):
+                return True
+        return False
+
+    bounds = []
+    for sign in (1.0, -1.0):
+        if not falls(sign * max_kick):
+            bounds.append(math.inf)
+            continue
+        low, high = 0.0, max_kick
+        for _ in range(iterations):
+            mid = 0.5 * (low + high)
+            low, high = (low, mid) if falls(sign * mid) else (mid, high)
+        bounds.append(high)
+    return bounds[0], bounds[1]

@@ -72,10 +72,12 @@ def test_four_bar_agrees_with_mujoco(page):
 
 
 def test_step_maps_of_the_passive_walker_and_the_controllers(page):
+    """(The basin itself is tested in tests/test_basin.py; the fast grid is too coarse for the passive one.)"""
     n = numbers(page, "Beyond the thesis: basins")
-    assert 0.0 < n["passive_basin_fraction"] < 1.0
-    assert n["virtual_gravity_spectral_radius"] < 1.0
-    assert n["virtual_gravity_basin_fraction"] > 0.0
+    # The rule replaces the slope and nothing else: its step map is the passive 4° gait's (docs/physics_numbers.md).
+    assert n["virtual_gravity_spectral_radius"] == pytest.approx(0.5609, abs=2e-3)
+    assert n["ppo_spectral_radius"] < 1.0
+    assert 0.0 < n["ppo_basin_fraction"] < 1.0
 
 
 def test_every_claim_has_a_verdict_and_the_known_thesis_errors_are_called_so(page):

@@ -10,7 +10,15 @@ import numpy as np
 
 import rule_baselines
 from biped_envs import analysis
-from biped_envs.reproduce.page import CLOSE, NOT_REPRODUCED, REPRODUCED, Section, digits_verdict, fmt
+from biped_envs.reproduce.passive import fixed_points_by_slope
+from biped_envs.reproduce.page import NOT_REPRODUCED, REPRODUCED, Section, digits_verdict, fmt
+from biped_envs.models.compass_gait import (
+    heel_strike_rates,
+    kinetic_energy,
+    potential_energy,
+    single_support_accel,
+    single_support_reaction,
+)
 from biped_envs.reproduce.trajectory import Trajectory, record
 from biped_envs.tasks import THESIS_VIRTUAL_SLOPE_STATE
 
@@ -114,17 +122,18 @@ def virtual_slope(section: Section, out: Path, fast: bool) -> None:
 
     degrees = np.array([1.0, 2.0, 3.0, 4.0, 5.0]) if not fast else np.array([1.0, 4.0, 5.0])
     rows, ranges, cots = [], [], []
-    guess = None
-    for deg in degrees[::-1] if fast else degrees:
+    passive = fixed_points_by_slope(tuple(degrees))
+    for deg in degrees:  # from the passive gait of the slope, rates scaled to Asano's field
+        guess = passive[deg].point * np.array([1.0, *(2 * [1 / math.sqrt(math.cos(math.radians(deg)))])])
         fx, lw = virtual_gravity_gait(env, math.radians(deg), "asano", dt, guess)
-        guess = fx.point
         tr = record(params, analysis.section_to_state(fx.point), lw, dt=dt)
         c47 = eq_4_7(tr, params)
         cot = tr.work / (params.total_mass * params.gravity * tr.distance)
         ranges.append((deg, tr.zmp.min(), tr.zmp.max(), c47.min(), c47.max()))
         cots.append((deg, cot))
         rows.append([f"{deg:g}°", f"{100 * tr.zmp.min():.1f} … {100 * tr.zmp.max():.1f}",
-                     f"{100 * c47.min():.1f} … {100 * c47.max():.1f}", f"{cot:.4f}", f"{math.tan(math.radians(deg)):.4f}",
+                     f"{100 * c47.min():.1f} … {100 * c47.max():.1f}", f"{cot:.4f}",
+                     f"{math.tan(math.radians(deg)):.4f}",
                      f"{fx.spectral_radius:.3f}"])
     ranges.sort(), cots.sort(), rows.sort()
     r = np.array(ranges)
@@ -134,7 +143,8 @@ def virtual_slope(section: Section, out: Path, fast: bool) -> None:
     axes[0].fill_between(r[:, 0], 100 * r[:, 1], 100 * r[:, 2], alpha=0.4, label="centre of pressure (ours)")
     axes[0].plot(r[:, 0], 100 * r[:, 3], "C1--", r[:, 0], 100 * r[:, 4], "C1--")
     axes[0].plot([], [], "C1--", label="eq. 4.7 as printed, on our trajectory")
-    axes[0].errorbar([4.0], [0.1], yerr=[[8.8], [8.8]], fmt="k.", capsize=4, label="thesis at 4°")
+    low, high = 100 * np.array(PRINTED_ZMP_4DEG)
+    axes[0].errorbar([4.0], [(low + high) / 2], yerr=(high - low) / 2, fmt="k.", capsize=4, label="thesis at 4°")
     axes[0].set_xlabel("virtual slope φ (deg)"), axes[0].set_ylabel("ZMP range over a step (cm)")
     axes[0].set_title("Fig. 4.5b: ZMP range against virtual slope", fontsize=9), axes[0].legend(fontsize=7)
     axes[1].plot(c[:, 0], c[:, 1], "o-", label="positive work / (W d)")
@@ -155,6 +165,49 @@ def virtual_slope(section: Section, out: Path, fast: bool) -> None:
                   "centre-of-pressure range, table below")
 
 
+def pinned_foot_walk(params, law, state, max_time: float, dt: float = 0.002) -> tuple[Trajectory, int]:
+    """The thesis' own reading of ch. 3.7: the compass gait with its stance foot pinned (no foot, no contact limits,
+    the ZMP judged afterwards), RK4 at ``dt`` with the heel strike at the step where θ_st + θ_sw crosses zero past
+    mid-stance. Returns the trajectory and the heel strikes in ``max_time``."""
+    p = params.as_array()
+    x = np.zeros(8)
+    x[[0, 1, 3, 4]] = state
+    u = np.zeros(5)
+
+    def rhs(xx: np.ndarray) -> np.ndarray:
+        u[:] = law(xx[[0, 1, 3, 4]])
+        d = np.zeros(8)
+        d[0], d[1] = xx[3], xx[4]
+        d[3], d[4] = single_support_accel(xx, u, p)
+        return d
+
+    rows, torques, steps = [], [], 0
+    for _ in range(int(max_time / dt)):
+        u[:] = law(x[[0, 1, 3, 4]])
+        rows.append(x[[0, 1, 3, 4]].copy())
+        torques.append((u[0], u[1], single_support_reaction(x, u, p)[1]))
+        k1 = rhs(x)
+        k2 = rhs(x + dt / 2 * k1)
+        k3 = rhs(x + dt / 2 * k2)
+        k4 = rhs(x + dt * k3)
+        new = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        if abs(new[0]) > 1.5:  # the hip is on the ground
+            break
+        if new[0] > 0 and x[0] + x[1] < 0 <= new[0] + new[1]:
+            w1, w2 = heel_strike_rates(new[0], new[1], new[3], new[4], p)
+            x = np.zeros(8)
+            x[0], x[1], x[3], x[4] = new[1], new[0], w1, w2
+            steps += 1
+        else:
+            x = new
+    states, torques = np.array(rows), np.array(torques)
+    kinetic = np.array([kinetic_energy(*row, p) for row in states])
+    potential = np.array([potential_energy(row[0], row[1], p) for row in states])
+    traj = Trajectory(dt * np.arange(len(states)), states, kinetic, potential, torques[:, 0], torques[:, 1],
+                      torques[:, 2], 0.0, 0.0, "")
+    return traj, steps
+
+
 def spring_damper(section: Section, out: Path, fast: bool) -> None:
     import matplotlib
 
@@ -165,7 +218,8 @@ def spring_damper(section: Section, out: Path, fast: bool) -> None:
     params = env.unwrapped.params
     start = np.array(THESIS_VIRTUAL_SLOPE_STATE)
     policy = rule_baselines.make("spring_damper", env)
-    traj = record(params, start, torque_law(policy), steps=3, dt=0.001)
+    with_foot = record(params, start, torque_law(policy), steps=3, dt=0.001)
+    traj, pinned_steps = pinned_foot_walk(params, torque_law(policy), start, 2.0 if fast else 6.0)
     t = traj.times
     power_ankle = traj.ankle * traj.states[:, 2]
     power_hip = traj.hip * (traj.states[:, 3] - traj.states[:, 2])
@@ -181,11 +235,29 @@ def spring_damper(section: Section, out: Path, fast: bool) -> None:
     axes[2].set_title("torques and power (Fig. 3.10)", fontsize=9), axes[2].legend(fontsize=7)
     for ax in axes:
         ax.set_xlabel("time (s)"), ax.grid(alpha=0.3)
-    fig.suptitle(f"springs and dampers, Ka = 7500, Kh = 5000, critical damping, from the 4° gait's state: "
-                 f"{traj.fell or 'no fall'} after {t[-1]:.3f} s", fontsize=10)
+    fig.suptitle(f"springs and dampers, Ka = 7500, Kh = 5000, critical damping, stance foot pinned, from the 4° "
+                 f"gait's state: {pinned_steps} heel strikes in {t[-1]:.1f} s (on our 0.30 m foot: "
+                 f"{with_foot.fell} in the first control step)", fontsize=10)
     fig.tight_layout()
     section.figure(fig, out, "fig_3_9_spring_damper.png",
-                   "Figs. 3.9–3.10: states, energy, torques and power of the spring-damper walker until it falls")
+                   "Figs. 3.9–3.10: states, energy, torques and power of the spring-damper walker, stance foot "
+                   "pinned as in the thesis' simulation")
+    readings, horizon = [], 2.0 if fast else 8.0
+    for scale in (1.0, 0.1, 0.01, 0.001):
+        for rest in (0.0, 0.3, 0.6):
+            pol = rule_baselines.make("spring_damper", env, ankle_stiffness=7500 * scale,
+                                      hip_stiffness=5000 * scale, hip_rest_angle=rest)
+            tr, n_steps = pinned_foot_walk(params, torque_law(pol), start, horizon, dt=0.004)
+            cop = tr.zmp[np.isfinite(tr.zmp)]
+            fell = len(tr.times) < int(horizon / 0.004)
+            readings.append([f"{7500 * scale:g} / {5000 * scale:g}", f"{rest:g}", str(n_steps),
+                             f"hip on the ground at {tr.times[-1]:.2f} s" if fell else f"up at {horizon:g} s",
+                             f"{100 * cop.min():.1f} … {100 * cop.max():.1f}"])
+    section.text("The thesis simulated the compass gait with a pinned stance foot and judged the ZMP afterwards. "
+                 "Read that way (no foot limits), with the stiffnesses as printed and scaled down, critical "
+                 "damping, from the 4° gait's state:")
+    section.table(["Ka / Kh (N·m/rad)", "hip rest angle P (rad)", "heel strikes", "end", "−τ_a / N (cm)"], readings)
+    section.numbers["spring_damper_pinned_steps"] = float(max(int(r[2]) for r in readings))
 
     stiffness = np.linspace(1000.0, 10000.0, 4 if fast else 10)
     survived = np.zeros((len(stiffness), len(stiffness)))
@@ -207,7 +279,8 @@ def spring_damper(section: Section, out: Path, fast: bool) -> None:
                    "Fig. 4.6b: over (Ka, Kh) with critical damping, how long the walker stays up and its ZMP span")
     section.numbers["spring_damper_time"] = float(t[-1])
     section.claim("3.7, 4.2.2, Fig. 4.6a", "Ka = 7500, Kh = 5000, critical damping: a stable gait, ZMP −16.5 … 3 cm",
-                  "stable, −16.5 … 3 cm", f"falls ({traj.fell}) after {t[-1]:.3f} s; longest over the grid "
-                  f"{survived.max():.2f} s", "", NOT_REPRODUCED,
-                  f"the stiff, critically damped ankle spring's torque at the first instant ({traj.ankle[0]:.0f} "
-                  "N·m at the 4° gait's state) tips the stance foot at once (item 2)")
+                  "stable, −16.5 … 3 cm", f"on our foot: {with_foot.fell} at once (longest over the (Ka, Kh) "
+                  f"grid {survived.max():.2f} s); pinned foot: {pinned_steps} heel strikes", "", NOT_REPRODUCED,
+                  f"the stiff, critically damped ankle spring's torque at the first instant ({with_foot.ankle[0]:.0f} "
+                  "N·m at the 4° gait's state) tips the stance foot at once; pinned, the springs hold the walker "
+                  "or it falls, without a step, in every reading of the table (item 2)")

@@ -298,7 +298,8 @@ def four_bar_section(section, out: Path, fast: bool) -> None:
     section.claim("6.5, Figs. 6.5–6.9", "the derived four-bar and the dynamic simulation agree (angles, "
                   "accelerations, reactions, slip condition)", "almost equal",
                   f"angles within {c.angle_deg:.2f}°, accelerations {c.acceleration:.2f} rad/s², reactions "
-                  f"{max(c.front_reaction, c.rear_reaction):.2f} N ({100 * max(c.front_reaction, c.rear_reaction) / weight:.1f} % "
+                  f"{max(c.front_reaction, c.rear_reaction):.2f} N "
+                  f"({100 * max(c.front_reaction, c.rear_reaction) / weight:.1f} % "
                   "of the weight)", "", REPRODUCED,
                   f"MuJoCo's soft contact in ADAMS' place; the phase ends in a front-foot slip ({analytic.end}) after "
                   f"{analytic.times[-1]:.3f} s")

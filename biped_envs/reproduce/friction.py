@@ -110,7 +110,8 @@ def friction(section: Section, out: Path, fast: bool) -> None:
     section.text(f"At α = 0.2 a flat foot would slip at a push of {section.numbers['slip_rubber_02']:.1f} N·m on "
                  f"rubber and {section.numbers['slip_steel_02']:.1f} N·m on steel (the front foot, as the push "
                  f"unloads it); the heel rises first, at {at:.2f} N·m, and from there the four-bar's own friction "
-                 "checks apply (Fig. 6.9).")
+                 "checks apply (Fig. 6.9). On steel a stance wider than about 0.3 rad slips with no torque at all "
+                 "(the zero bound in the figure): R_x = tan α (m g a / L + M g / 2) exceeds 0.23 R_y.")
     for name, mu, printed in (("rubber", RUBBER, 38.0), ("steel", STEEL, 16.0)):
         ours_deg = math.degrees(math.atan(mu))
         section.claim("5.1.3", f"friction angle atan μ, {name} (μ = {mu})", f"{printed:.0f}°", f"{ours_deg:.2f}°",

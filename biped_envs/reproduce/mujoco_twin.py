@@ -176,5 +176,6 @@ def mujoco_twin_section(section, out: Path, fast: bool) -> None:
     section.text("```\n" + comparison_table(gait, walk) + "\n```")
     section.numbers.update(twin_steps=walk.steps, twin_period_error=walk.period / gait.period - 1)
     section.claim("3.5 (MuJoCo twin)", "the passive gait walks in a general-purpose simulator too", "—",
-                  f"{walk.steps} steps{' (fell)' if walk.fell else ''}, period {100 * (walk.period / gait.period - 1):+.2f} %",
+                  f"{walk.steps} steps{' (fell)' if walk.fell else ''}, period "
+                  f"{100 * (walk.period / gait.period - 1):+.2f} %",
                   "", REPRODUCED if not walk.fell else "not reproduced", "soft contact; no impact law in MuJoCo")

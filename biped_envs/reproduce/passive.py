@@ -153,5 +153,6 @@ def bifurcation(section: Section, out: Path, fast: bool) -> None:
                    "Bifurcation diagram of the passive walker against slope (period doubling towards chaos)")
     where = "none on this grid" if first_doubling is None else f"{first_doubling:.2f}°"
     section.text(f"The period-one gait loses stability (first spread of the post-impact angle over the kept steps): "
-                 f"{where} ({len(degrees)} slopes from {degrees[0]}° to {degrees[-1]}°); the thesis mentions bifurcation "
+                 f"{where} ({len(degrees)} slopes from {degrees[0]}° to {degrees[-1]}°); the thesis mentions "
+                 "bifurcation "
                  "but avoids it (ch. 3.5).")

@@ -21,26 +21,12 @@ PPO_RUN = Path(__file__).resolve().parents[2] / "trained_agents" / "ppo" / "Comp
 
 
 def basin(env_id: str, z_star: np.ndarray, policy, theta: np.ndarray, rate: np.ndarray, control_steps: int,
-          tol: float = 1e-2, **env_kwargs) -> np.ndarray:
-    """For each start (θ_st, θ̇_st) of the grid (θ_sw = −θ_st, θ̇_sw = z*'s), whether the batched env walks
-    ``control_steps`` without falling and ends within ``tol`` of the section point ``z_star`` (rows: θ)."""
-    grid = np.array([(t, r) for t in theta for r in rate])
-    n = len(grid)
-    states = np.column_stack([grid[:, 0], -grid[:, 0], grid[:, 1], np.full(n, z_star[2])])
-    envs = gym.make_vec(env_id, num_envs=n, **env_kwargs)
-    obs, _ = envs.reset(seed=0, options={"init_state": states})
-    alive = np.ones(n, dtype=bool)
-    last = np.full((n, 3), np.nan)
-    zero = np.zeros((n,) + envs.single_action_space.shape, dtype=np.float32)
-    for _ in range(control_steps):
-        action = zero if policy is None else policy.predict(obs, deterministic=True)[0]
-        obs, _, terminated, truncated, info = envs.step(action)
-        struck = alive & np.asarray(info["heel_strike"], dtype=bool)
-        post = np.asarray(info["post_impact_state"])
-        last[struck] = post[struck][:, [0, 2, 3]]
-        alive &= ~(np.asarray(terminated) | np.asarray(truncated))
+          **env_kwargs) -> np.ndarray:
+    """``analysis.basin_of_attraction`` over the grid θ_st × θ̇_st (θ_sw = −θ_st, θ̇_sw = z*'s), rows θ."""
+    starts = np.array([(t, r, z_star[2]) for t in theta for r in rate])
+    envs = gym.make_vec(env_id, num_envs=len(starts), **env_kwargs)
+    inside = analysis.basin_of_attraction(envs, z_star, starts, policy, control_steps)
     envs.close()
-    inside = alive & (np.max(np.abs(last - z_star), axis=1) < tol)
     return inside.reshape(len(theta), len(rate))
 
 
@@ -58,30 +44,6 @@ def closed_loop_fixed_point(env, policy, guess: np.ndarray):
         return None, stepper
 
 
-def kick_to_leave(stepper, z_star: np.ndarray, steps: int, iterations: int) -> tuple[float, float]:
-    """The smallest forward and backward change of θ̇_st just after a heel strike (rad/s) after which the walker
-    falls within ``steps`` steps, by bisection up to 2 rad/s (inf: it never falls)."""
-    def falls(kick: float) -> bool:
-        z = z_star + np.array([0.0, kick, 0.0])
-        for _ in range(steps):
-            z = stepper(z)
-            if not np.all(np.isfinite(z)):
-                return True
-        return False
-
-    out = []
-    for sign in (1.0, -1.0):
-        if not falls(2.0 * sign):
-            out.append(math.inf)
-            continue
-        low, high = 0.0, 2.0
-        for _ in range(iterations):
-            mid = 0.5 * (low + high)
-            low, high = (low, mid) if falls(sign * mid) else (mid, high)
-        out.append(high)
-    return out[0], out[1]
-
-
 def step_maps(section: Section, out: Path, fast: bool) -> None:
     import matplotlib
 
@@ -94,7 +56,7 @@ def step_maps(section: Section, out: Path, fast: bool) -> None:
     n = 10 if fast else 60
     control_steps = 250 if fast else 1000
     z_p = passive_fixed_point(THESIS_SLOPE).point
-    theta = np.linspace(-0.45, -0.1, n)
+    theta = np.linspace(-0.45, -0.02, n)
     rate = np.linspace(0.4, 2.0, n)
     passive_basin = basin("biped_envs/CompassGaitPassive-v0", z_p, None, theta, rate, control_steps,
                           max_episode_steps=control_steps + 1)
@@ -103,8 +65,8 @@ def step_maps(section: Section, out: Path, fast: bool) -> None:
                    "ppo:CompassGaitWalk-v0_seed0": load_ppo(PPO_RUN)}
     rows, basins = [], {"passive (3° slope)": (passive_basin, z_p)}
     fp = passive_fixed_point(THESIS_SLOPE)
-    kick_p = kick_to_leave(analysis.compass_gait_stepper(CompassGaitParams(slope=THESIS_SLOPE)), z_p, 10 if fast
-                           else 30, 8 if fast else 16)
+    kick_p = analysis.smallest_falling_kick(analysis.compass_gait_stepper(CompassGaitParams(slope=THESIS_SLOPE)),
+                                            z_p, 10 if fast else 30, 8 if fast else 16)
     rows.append(["passive, 3° slope", ", ".join(fmt(v) for v in z_p),
                  ", ".join(fmt(m, 3) for m in np.sort(np.abs(fp.eigenvalues))[::-1]), f"{passive_basin.mean():.3f}",
                  f"+{kick_p[0]:.3f} / −{kick_p[1]:.3f}"])
@@ -117,13 +79,14 @@ def step_maps(section: Section, out: Path, fast: bool) -> None:
         b = basin("biped_envs/CompassGaitWalk-v0", fixed.point, policy, theta, rate, control_steps,
                   max_episode_steps=control_steps + 1)
         basins[label] = (b, fixed.point)
-        kick = kick_to_leave(stepper, fixed.point, 5 if fast else 20, 6 if fast else 12)
+        kick = analysis.smallest_falling_kick(stepper, fixed.point, 5 if fast else 20, 6 if fast else 12)
         rows.append([label, ", ".join(fmt(v) for v in fixed.point),
                      ", ".join(fmt(m, 3) for m in np.sort(np.abs(fixed.eigenvalues))[::-1]), f"{b.mean():.3f}",
                      f"+{kick[0]:.3f} / −{kick[1]:.3f}"])
         key = "ppo" if label.startswith("ppo") else "virtual_gravity"
         section.numbers[f"{key}_spectral_radius"] = fixed.spectral_radius
         section.numbers[f"{key}_basin_fraction"] = float(b.mean())
+        section.numbers[f"{key}_theta"] = float(fixed.point[0])
     section.numbers["passive_basin_fraction"] = float(passive_basin.mean())
     fig, axes = plt.subplots(1, len(basins), figsize=(5 * len(basins), 4.2), squeeze=False)
     for ax, (label, (b, z)) in zip(axes[0], basins.items()):
@@ -140,9 +103,20 @@ def step_maps(section: Section, out: Path, fast: bool) -> None:
                    "basin (fraction of the grid)", "θ̇_st kick that leaves it (rad/s, +fwd / −back)"], rows)
     section.text("The step map of any controller is `biped_envs.analysis.env_stepper(env, policy)` (any object "
                  "with SB3's `predict`); its fixed point and eigenvalues come from `find_fixed_point`, the basin "
-                 "from `basin` here (one batched env, one start per env via `reset(options={\"init_state\": "
-                 "states})`). The kick is the smallest change of the stance rate just after a heel strike after "
-                 "which the walker falls within the next steps (bisection).")
+                 "from `analysis.basin_of_attraction` (one batched env, one start per env via "
+                 "`reset(options={\"init_state\": states})`), the kick from `analysis.smallest_falling_kick`: the "
+                 "smallest change of the stance rate just after a heel strike after which the walker falls within "
+                 "the next steps (bisection). Rules that remember (the `thesis` rule) need their memory carried "
+                 "through the batch and are not in the table.")
+    n = section.numbers
+    if "ppo_spectral_radius" in n and "virtual_gravity_spectral_radius" in n:
+        section.text(f"Why one recovers and the other does not: the PPO policy's step map contracts a perturbation "
+                     f"to {n['ppo_spectral_radius']:.3f} of itself per step (virtual gravity: "
+                     f"{n['virtual_gravity_spectral_radius']:.3f}, the passive gait's own rate, since the rule only "
+                     f"replaces the slope), and its basin covers {100 * n['ppo_basin_fraction']:.1f} % of the grid "
+                     f"against {100 * n['virtual_gravity_basin_fraction']:.1f} %: virtual gravity corrects nothing, "
+                     "it inherits the passive walker's narrow basin on level ground. PPO walks its own gait "
+                     f"(post-impact θ_st = {n['ppo_theta']:.3f}), far from the thesis' one.")
 
 
 def rest_push_table(half_angle: float = 0.2) -> list[list[str]]:
@@ -182,7 +156,8 @@ def investigations(section: Section, out: Path, fast: bool) -> None:
                  "the virtual-slope section has both limit cycles of the rule itself.")
     ka, kh = 7500.0, 5000.0
     th1, dth1 = THESIS_VIRTUAL_SLOPE_STATE[0], THESIS_VIRTUAL_SLOPE_STATE[2]
-    inertia = params.hip_mass * params.leg_length ** 2 + params.leg_mass * (params.leg_com ** 2 + params.leg_length ** 2)
+    inertia = params.hip_mass * params.leg_length ** 2 + params.leg_mass * (params.leg_com ** 2
+                                                                             + params.leg_length ** 2)
     ca = 2 * math.sqrt(ka * inertia)
     tau = -ka * th1 - ca * dth1
     weight = params.total_mass * params.gravity
@@ -191,7 +166,10 @@ def investigations(section: Section, out: Path, fast: bool) -> None:
                  f"the 4° gait's post-impact state gives τ = −Ka θ − Ca θ̇ = {tau:.0f} N·m: the centre of pressure "
                  f"−τ / N would be {-tau / weight:.1f} m from the ankle of a 0.30 m foot. Every reading with the "
                  "printed magnitudes keeps torques of this size, so the stance foot tips in the first control step; "
-                 "the surface of Fig. 4.6b (section above) shows that over 1000–10000 N·m/rad nothing walks. The "
+                 "the surface of Fig. 4.6b (section above) shows that over 1000–10000 N·m/rad nothing walks. Read as "
+                 "the thesis simulated it, with the stance foot pinned and the ZMP judged afterwards, the walker "
+                 "takes no step either, with the printed stiffnesses or scaled down 10–1000× (the table of the "
+                 "spring-damper section): the stiff springs hold it standing, the soft ones let it fall. The "
                  "printed example is a spring-damper whose stiffness is ~100× what a 20 kg, 1 m walker can carry on "
                  "its foot; a reading that walks would need other units or a different law, which the thesis does "
                  "not give. Not reproduced.")
