@@ -98,6 +98,7 @@ def friction(section: Section, out: Path, fast: bool) -> None:
     section.figure(fig, out, "friction_start.png",
                    "Ch. 5: the rear-ankle push that lifts the heel, eq. 5.1 as printed, and the no-slip bounds")
     at = float(toe_torque(params, 0.2))
+    steel_standing = math.atan(STEEL * (m * g + mh * g / 2) / (m * g * a / L + mh * g / 2))
     eq51 = printed_eq_5_1(params, 0.2)
     section.numbers.update(toe_torque_02=at, eq_5_1_02=eq51, slip_rubber_02=slip_torque(params, 0.2, RUBBER),
                            slip_steel_02=slip_torque(params, 0.2, STEEL))
@@ -110,8 +111,9 @@ def friction(section: Section, out: Path, fast: bool) -> None:
     section.text(f"At α = 0.2 a flat foot would slip at a push of {section.numbers['slip_rubber_02']:.1f} N·m on "
                  f"rubber and {section.numbers['slip_steel_02']:.1f} N·m on steel (the front foot, as the push "
                  f"unloads it); the heel rises first, at {at:.2f} N·m, and from there the four-bar's own friction "
-                 "checks apply (Fig. 6.9). On steel a stance wider than about 0.3 rad slips with no torque at all "
-                 "(the zero bound in the figure): R_x = tan α (m g a / L + M g / 2) exceeds 0.23 R_y.")
+                 f"checks apply (Fig. 6.9). On steel a stance wider than {steel_standing:.3f} rad slips with no "
+                 "torque at all (the zero bound in the figure): there R_x = tan α (m g a / L + M g / 2) reaches "
+                 f"{STEEL} R_y.")
     for name, mu, printed in (("rubber", RUBBER, 38.0), ("steel", STEEL, 16.0)):
         ours_deg = math.degrees(math.atan(mu))
         section.claim("5.1.3", f"friction angle atan μ, {name} (μ = {mu})", f"{printed:.0f}°", f"{ours_deg:.2f}°",
