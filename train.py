@@ -23,7 +23,7 @@ from pathlib import Path
 # agents.* are imported in the functions: the sweep's spawned workers import this module as their __main__, and
 # must set their thread counts before torch and numba load.
 
-DEMO_ENV = "biped_envs/CompassGaitWalk-v0"
+DEMO_ENV = "biped_envs/CompassGaitWalk-v1"
 DEMO_TIMESTEPS = 100_000
 DEMO_OUT = Path("runs/demo")
 
@@ -34,7 +34,7 @@ def demo() -> None:
     from agents.train import train
 
     started = time.time()
-    print(f"Training PPO on {DEMO_ENV} for {DEMO_TIMESTEPS} timesteps (a short demo; see docs/results.md for "
+    print(f"Training PPO on {DEMO_ENV} for {DEMO_TIMESTEPS} timesteps (a short demo; see docs/results/ for "
           "the full experiment)...")
     run = train(DEMO_ENV, timesteps=DEMO_TIMESTEPS, seed=0, out=DEMO_OUT / "ppo_seed0", eval_freq=20_000,
                 eval_episodes=5, checkpoint_freq=20_000, progress_bar=True, overwrite=True)
