@@ -3,6 +3,8 @@ and success the task methods', as tests/test_vector.py checks them for -v0."""
 
 import pytest
 
+from biped_envs.registration import ANALYTIC_VERSION_KWARGS
+
 from test_vector import KERNEL_CASES
 from test_vector import test_every_env_of_the_batch_follows_gym_make_with_seed_plus_its_index as follows_gym_make
 from test_vector import test_the_kernels_rewards_and_infos_are_the_task_methods_bit_for_bit as kernels_are_methods
@@ -21,6 +23,7 @@ def test_every_env_of_a_v1_batch_follows_gym_make_with_seed_plus_its_index(env_i
     follows_gym_make(env_id, kwargs, scale, min_strikes, min_falls)
 
 
-@pytest.mark.parametrize("task, task_kwargs, scale", KERNEL_CASES)
-def test_the_kernels_v1_rewards_and_infos_are_the_task_methods_bit_for_bit(task, task_kwargs, scale):
-    kernels_are_methods(task, {**task_kwargs, "reward_version": 1}, scale)
+@pytest.mark.parametrize("task, task_kwargs, scale, env_kwargs", KERNEL_CASES)
+def test_the_kernels_v1_rewards_and_infos_are_the_task_methods_bit_for_bit(task, task_kwargs, scale, env_kwargs):
+    """With -v1's walker (ANALYTIC_VERSION_KWARGS: feet that slide and roll) and its rewards."""
+    kernels_are_methods(task, {**task_kwargs, "reward_version": 1}, scale, {**ANALYTIC_VERSION_KWARGS[1], **env_kwargs})
