@@ -21,10 +21,14 @@ from biped_envs.models.compass_gait import (
     U_STANCE_ANKLE,
     moving_foot_solve,
 )
+from biped_envs.models.integrator import WS_MAT, WS_VEC, new_workspace
 from biped_envs.models.params import CompassGaitParams
 from biped_envs.tasks import THESIS_PASSIVE_STATE
 
-SCRATCH = (np.empty((5, 5)), np.empty(5))
+# The walker's own scratch views (a 2-D block of its workspace, one row of it), so that these direct calls use the
+# kernels' compiled signatures rather than compiling new ones beside them.
+_WORKSPACE = new_workspace()
+SCRATCH = (_WORKSPACE[WS_MAT:WS_MAT + 5, :5], _WORKSPACE[WS_VEC, :5])
 
 
 def sliding_walker(params, theta, v0):
