@@ -29,14 +29,21 @@ import rule_baselines
 DEFAULTS = {"rule": "thesis", "scale": 0.5, "observe_rule_action": True}
 
 
+def rule_settings(name: str, entry: dict | None, defaults: dict) -> dict:
+    """A rule-based learner's settings (``name``: the hyperparameter entry's key) over ``defaults``: known keys
+    only, and a rule that ``rule_baselines`` has."""
+    merged = {**defaults, **(entry or {})}
+    unknown = sorted(set(merged) - set(defaults))
+    if unknown:
+        raise ValueError(f"{name} settings must be among {sorted(defaults)}, got {unknown}")
+    if merged["rule"] not in rule_baselines.RULES:
+        raise ValueError(f"{name} rule must be one of {sorted(rule_baselines.RULES)}, got {merged['rule']!r}")
+    return merged
+
+
 def settings(entry: dict | None) -> dict:
     """The residual settings of a hyperparameter entry, with defaults, validated."""
-    merged = {**DEFAULTS, **(entry or {})}
-    unknown = sorted(set(merged) - set(DEFAULTS))
-    if unknown:
-        raise ValueError(f"residual settings must be among {sorted(DEFAULTS)}, got {unknown}")
-    if merged["rule"] not in rule_baselines.RULES:
-        raise ValueError(f"residual rule must be one of {sorted(rule_baselines.RULES)}, got {merged['rule']!r}")
+    merged = rule_settings("residual", entry, DEFAULTS)
     if not 0.0 < float(merged["scale"]) <= 2.0:
         raise ValueError(f"residual scale must be in (0, 2] (action units per unit correction), "
                          f"got {merged['scale']}")

@@ -36,6 +36,7 @@ import torch
 from stable_baselines3.common.vec_env import VecNormalize
 
 import rule_baselines
+from agents.residual import rule_settings
 from biped_envs.evaluation import episode_actor
 
 DEFAULTS = {"rule": "thesis", "episodes": 20, "epochs": 30, "batch_size": 256, "learning_rate": 1.0e-3,
@@ -48,12 +49,7 @@ DEMO_SEED, SEED_STRIDE, CHECK_OFFSET, DAGGER_OFFSET = 1_000_000, 100_000, 30_000
 
 def settings(entry: dict | None) -> dict:
     """The warm-start settings of a hyperparameter entry, with defaults, validated."""
-    merged = {**DEFAULTS, **(entry or {})}
-    unknown = sorted(set(merged) - set(DEFAULTS))
-    if unknown:
-        raise ValueError(f"warm_start settings must be among {sorted(DEFAULTS)}, got {unknown}")
-    if merged["rule"] not in rule_baselines.RULES:
-        raise ValueError(f"warm_start rule must be one of {sorted(rule_baselines.RULES)}, got {merged['rule']!r}")
+    merged = rule_settings("warm_start", entry, DEFAULTS)
     for key in ("episodes", "epochs", "batch_size"):
         if int(merged[key]) < 1:
             raise ValueError(f"warm_start {key} must be >= 1, got {merged[key]}")
