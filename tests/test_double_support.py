@@ -9,8 +9,10 @@ from biped_envs.models import walker as wk
 from biped_envs.models.compass_gait import (
     BETA,
     DBETA,
+    FRICTION_LOSS,
     N_INPUT,
     N_STATE,
+    SLIDE_DIR,
     TH_ST,
     TH_SW,
     TOE_X,
@@ -21,8 +23,10 @@ from biped_envs.models.compass_gait import (
     U_TRAILING_ANKLE,
     WORK,
     kinetic_energy,
+    moving_foot_energy,
     potential_energy,
     push_off_reactions,
+    push_off_slide_accel,
     push_off_solve,
     rest_reactions,
 )
@@ -222,3 +226,91 @@ def test_walker_falling_back_lands_on_its_rear_foot_and_stops():
             break
     assert s[wk.MODE] == wk.REST
     assert s[TH_SW] == pytest.approx(-s[TH_ST], abs=1e-9)  # both feet on the ground
+
+
+# --- The sliding front foot of the four-bar (foot_contact "slide_and_roll") ------------------------------------
+
+SLIDING = CompassGaitParams(foot_contact="slide_and_roll")
+SLIDING_P = SLIDING.as_array()
+
+
+def test_a_front_foot_starting_to_slide_on_its_cone_edge_continues_the_sticking_four_bar():
+    """Closed-form continuity at slip onset: with μd equal to the ratio |F_x| / F_y that the sticking four-bar needs,
+    the sliding four-bar (friction μd opposing the slip) has the same accelerations, the same reactions and no slip
+    acceleration (from rest, with the Baumgarte terms zero on the closed loop)."""
+    alpha = 0.2
+    x, u = start_push_off(alpha, 1.1 * push_off_threshold(alpha))
+    u[U_HIP] = -3.0
+    u[U_STANCE_ANKLE] = 1.5
+    ffx, ffy, tx, ty = push_off_reactions(x, u, P)
+    stuck = push_off_solve(x, u, P)
+    p = CompassGaitParams(static_friction=abs(ffx / ffy), dynamic_friction=abs(ffx / ffy),
+                          foot_contact="slide_and_roll").as_array()
+    x[SLIDE_DIR] = -math.copysign(1.0, ffx)
+    sliding = push_off_solve(x, u, p)
+    np.testing.assert_allclose(sliding, stuck, rtol=1e-10, atol=1e-10)
+    np.testing.assert_allclose(push_off_reactions(x, u, p), (ffx, ffy, tx, ty), rtol=1e-10, atol=1e-10)
+    assert push_off_slide_accel(x, p, *sliding[:3]) == pytest.approx(0.0, abs=1e-10)
+
+
+
+def sliding_push_off(dt, trace=None):
+    """The thesis' model-B slip (``test_hip_torque_early_in_push_off_slips_the_unloaded_front_foot``) with a front
+    foot that slides: the heel rises in the first 0.01 s, a hip torque of −40 N·m swinging the rear leg forward
+    for the next 0.03 s slides the front foot back, and friction then stops it (it sticks at t ≈ 0.08 s). Runs
+    0.12 s; appends (state, inputs) after each control step to ``trace``."""
+    s = walker_at_rest(0.2)
+    _, u = standing(0.2, 1.1 * push_off_threshold(0.2))
+    per_step = int(round(0.01 / dt))
+    for k in range(12 * per_step):
+        u[U_HIP] = -40.0 if per_step <= k < 4 * per_step else 0.0
+        wk.walker_step(s, u, SLIDING_P, dt, 0.01)
+        if trace is not None:
+            trace.append((s.copy(), u.copy()))
+    return s
+
+
+def four_bar_energy(s):
+    """Kinetic and potential energy with the front ankle at ``FOOT_X`` (the massless rear foot adds nothing)."""
+    mtot = SLIDING.total_mass
+    return (moving_foot_energy(s, SLIDING_P)
+            - mtot * SLIDING.gravity * math.sin(SLIDING.slope) * s[wk.STANCE_X])
+
+
+def test_the_four_bar_front_foot_slides_where_the_rigid_one_falls_and_its_energy_balances():
+    """Where the rigid model falls ('slip'), the front foot slides and sticks again: energy + friction work − the
+    torques' work (held over each control step) stays constant through slip onset and stick (no event gains
+    energy)."""
+    trace = []
+    s = sliding_push_off(0.01, trace)
+    assert all(state[wk.MODE] == wk.PUSH_OFF for state, _ in trace)
+    slides = [bool(state[SLIDE_DIR]) for state, _ in trace]
+    assert slides[0] is False and slides[1] and slides[-1] is False  # slip onset, then stick
+    work, (prev, _) = 0.0, trace[0]
+    e0 = four_bar_energy(prev) + prev[FRICTION_LOSS]
+    for state, u in trace[1:]:
+        work += (u[U_STANCE_ANKLE] * (state[TH_ST] - prev[TH_ST])
+                 + u[U_HIP] * (state[TH_SW] - state[TH_ST] - prev[TH_SW] + prev[TH_ST])
+                 + u[U_TRAILING_ANKLE] * (state[TH_SW] - state[BETA] - prev[TH_SW] + prev[BETA]))
+        assert four_bar_energy(state) + state[FRICTION_LOSS] - work == pytest.approx(e0, abs=1e-6)
+        prev = state
+    assert s[FRICTION_LOSS] > 0.05 and wk.slip_distance(s) > 0.003
+
+
+def test_four_bar_slip_and_stick_are_located_independently_of_the_control_step():
+    coarse = sliding_push_off(0.01)
+    fine = sliding_push_off(0.0025)
+    assert wk.slip_distance(coarse) > 0.003 and coarse[SLIDE_DIR] == 0.0
+    np.testing.assert_allclose(coarse[:wk.N_WALKER - 2], fine[:wk.N_WALKER - 2], atol=1e-9)
+
+
+def test_the_rigid_four_bar_falls_where_the_sliding_one_slides():
+    s = walker_at_rest(0.2)
+    _, u = standing(0.2, 1.1 * push_off_threshold(0.2))
+    wk.walker_step(s, u, SLIDING_P, 0.01, 0.01)
+    rigid = s.copy()
+    u[U_HIP] = -40.0
+    wk.walker_step(rigid, u, P, 0.01, 0.01)
+    wk.walker_step(s, u, SLIDING_P, 0.01, 0.01)
+    assert wk.FALL_REASONS[int(rigid[wk.FALL_REASON])] == "slip"
+    assert s[wk.MODE] == wk.PUSH_OFF and s[wk.SLIPPED] and s[SLIDE_DIR] == -1.0  # back, under the rear leg's pull

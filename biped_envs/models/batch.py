@@ -231,7 +231,7 @@ def foot_outputs(s, f):
     ``f``."""
     mode = s[wk.MODE]
     f[F_SLIP_DISTANCE] = wk.slip_distance(s)
-    f[F_SLIP_VELOCITY] = s[DFOOT_X] if mode == wk.MOVING else 0.0
+    f[F_SLIP_VELOCITY] = s[DFOOT_X] if mode == wk.MOVING or mode == wk.PUSH_OFF else 0.0  # the front foot's
     f[F_STANCE_FOOT_PITCH] = s[BETA] if mode == wk.MOVING else 0.0
     f[F_REAR_FOOT_PITCH] = s[BETA] if mode == wk.PUSH_OFF else 0.0
     f[F_FRICTION_WORK] = s[FRICTION_LOSS]

@@ -265,16 +265,77 @@ def push_off_solve_in(x, u, p, kkt, rhs):
     rhs[0] = u_front - u_hip + push1 - bias1
     rhs[1] = u_hip + u_rear - bias2
     rhs[2] = -u_rear
-    phi_x = L * s1 - L * s2 - (x[TOE_X] - lt * cb)
     phi_y = L * c1 - L * c2 - lt * sb
-    dphi_x = j00 * dth1 + j01 * dth2 + j02 * dbeta
     dphi_y = j10 * dth1 + j11 * dth2 + j12 * dbeta
-    gamma_x = L * s1 * dth1 * dth1 - L * s2 * dth2 * dth2 + lt * cb * dbeta * dbeta
     gamma_y = L * c1 * dth1 * dth1 - L * c2 * dth2 * dth2 - lt * sb * dbeta * dbeta
-    rhs[3] = gamma_x - 2.0 * k * dphi_x - k * k * phi_x
+    rhs[3] = _push_off_closure_x(x, p)
     rhs[4] = gamma_y - 2.0 * k * dphi_y - k * k * phi_y
+    sigma = x[SLIDE_DIR]
+    if sigma != 0.0:
+        # The front ankle slides: ẍ_A = rhs[3] − Φx_θ q̈ (the x closure row) is eliminated from the legs' rows
+        # (their m_A terms) and from the friction row F_x + μd σ F_y = 0, which replaces the x closure row.
+        mh, m, a = p[HIP_MASS], p[LEG_MASS], p[LEG_COM]
+        mb = m * (L - a)
+        mtot = mh + 2.0 * m
+        kc = (mh + m) * L + m * a
+        gx, gy = _gravity_vector(p)
+        f = p[DYNAMIC_FRICTION] * sigma
+        cx0, cx1 = kc * c1, -mb * c2  # the x_A column of the legs' rows (and the θ̈ terms of the x momentum)
+        cy0, cy1 = -kc * s1, mb * s2
+        fxc = -kc * s1 * dth1 * dth1 + mb * s2 * dth2 * dth2 - mtot * gx - u[U_PUSH_X]
+        fyc = -kc * c1 * dth1 * dth1 + mb * c2 * dth2 * dth2 - mtot * gy - u[U_PUSH_Y]
+        r3 = rhs[3]
+        for row, col_x in ((0, cx0), (1, cx1)):
+            kkt[row, 0] -= col_x * j00
+            kkt[row, 1] -= col_x * j01
+            kkt[row, 2] -= col_x * j02
+            rhs[row] -= col_x * r3
+        kkt[3, 0] = cx0 + f * cy0 - mtot * j00
+        kkt[3, 1] = cx1 + f * cy1 - mtot * j01
+        kkt[3, 2] = -mtot * j02
+        kkt[3, 3] = 1.0
+        kkt[3, 4] = f
+        rhs[3] = -(fxc + f * fyc) - mtot * r3
     sol = solve_in_place(kkt, rhs)
     return sol[0], sol[1], sol[2], -sol[3], -sol[4]
+
+
+@njit(cache=True, inline='always')
+def _push_off_closure_x(x, p):
+    """The x row of the four-bar's closure at the acceleration level, Φx_q q̈ (+ ẍ_A) = Γx − 2k Φ̇x − k² Φx, with
+    the front ankle at ``FOOT_X`` (sliding at ``DFOOT_X``; both zero while it sticks)."""
+    th1, th2, beta = x[TH_ST], x[TH_SW], x[BETA]
+    dth1, dth2, dbeta = x[DTH_ST], x[DTH_SW], x[DBETA]
+    L = p[LEG_LENGTH]
+    lt = p[FOOT_TOE]
+    k = p[BAUMGARTE]
+    s1, c1 = sincos(th1)
+    s2, c2 = sincos(th2)
+    sb, cb = math.sin(beta), math.cos(beta)
+    phi_x = L * s1 - L * s2 - (x[TOE_X] - lt * cb)
+    dphi_x = L * c1 * dth1 - L * c2 * dth2 - lt * sb * dbeta
+    if x[SLIDE_DIR] != 0.0:
+        phi_x += x[FOOT_X]
+        dphi_x += x[DFOOT_X]
+    gamma_x = L * s1 * dth1 * dth1 - L * s2 * dth2 * dth2 + lt * cb * dbeta * dbeta
+    return gamma_x - 2.0 * k * dphi_x - k * k * phi_x
+
+
+@njit(cache=True, inline='always')
+def push_off_slide_accel(x, p, dd1, dd2, ddb):
+    """The sliding front ankle's acceleration ẍ_A in the four-bar, from the x closure row."""
+    L, lt = p[LEG_LENGTH], p[FOOT_TOE]
+    return (_push_off_closure_x(x, p) - L * sincos(x[TH_ST])[1] * dd1 + L * sincos(x[TH_SW])[1] * dd2
+            + lt * math.sin(x[BETA]) * ddb)
+
+
+@njit(cache=True, inline='always')
+def push_off_slide_rates(x, ddxa, front_fy, p, dx):
+    """The four-bar's entries of the sliding front foot: its displacement, slip velocity and friction loss
+    μd F_y |ẋ_A| (all zero rates while it sticks)."""
+    dx[FOOT_X] = x[DFOOT_X]
+    dx[DFOOT_X] = ddxa
+    dx[FRICTION_LOSS] = p[DYNAMIC_FRICTION] * x[SLIDE_DIR] * front_fy * x[DFOOT_X]
 
 
 @njit(cache=True, inline='always')
@@ -290,20 +351,16 @@ def push_off_rates(x, u, dd1, dd2, ddb, dx):
                 + max(0.0, u[U_TRAILING_ANKLE] * (x[DTH_SW] - x[DBETA])))
 
 
-@njit(cache=True)
-def push_off_rhs(x, u, p, dx):
-    dd1, dd2, ddb, _, _ = push_off_solve(x, u, p)
-    dx[:] = 0.0
-    push_off_rates(x, u, dd1, dd2, ddb, dx)
-
-
 @njit(cache=True, inline='always')
 def push_off_reactions_from(x, u, p, dd1, dd2, toe_x, toe_y):
     """``push_off_reactions`` from the solution of ``push_off_solve``."""
     fx, fy = mass_accelerations(x[TH_ST], x[TH_SW], x[DTH_ST], x[DTH_SW], dd1, dd2, p)
     gx, gy = _gravity_vector(p)
     mtot = p[HIP_MASS] + 2.0 * p[LEG_MASS]
-    return (fx - mtot * gx - u[U_PUSH_X] - toe_x, fy - mtot * gy - u[U_PUSH_Y] - toe_y, toe_x, toe_y)
+    ffy = fy - mtot * gy - u[U_PUSH_Y] - toe_y
+    if x[SLIDE_DIR] != 0.0:  # the sliding front foot's reaction lies on its cone's edge (the friction row)
+        return -p[DYNAMIC_FRICTION] * x[SLIDE_DIR] * ffy, ffy, toe_x, toe_y
+    return fx - mtot * gx - u[U_PUSH_X] - toe_x, ffy, toe_x, toe_y
 
 
 @njit(cache=True)

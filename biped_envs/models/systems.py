@@ -34,7 +34,8 @@ from biped_envs.models.compass_gait import (
     moving_foot_solve,
     push_off_rates,
     push_off_reactions_from,
-    push_off_rhs,
+    push_off_slide_accel,
+    push_off_slide_rates,
     push_off_solve_in,
     single_support_accel_sc,
     single_support_rates,
@@ -67,7 +68,7 @@ MAX_GUARDS = 8
 # The entries of the state vector each system moves (its vector field is zero in the others, which the integrator
 # therefore carries over unchanged instead of integrating).
 SINGLE_SUPPORT_ACTIVE = (TH_ST, TH_SW, DTH_ST, DTH_SW, WORK)
-PUSH_OFF_ACTIVE = (TH_ST, TH_SW, BETA, DTH_ST, DTH_SW, DBETA, WORK)
+PUSH_OFF_ACTIVE = (TH_ST, TH_SW, BETA, DTH_ST, DTH_SW, DBETA, WORK, FOOT_X, DFOOT_X, FRICTION_LOSS)
 SIMPLEST_WALKER_ACTIVE = (TH_ST, TH_SW, DTH_ST, DTH_SW)
 RIMLESS_WHEEL_ACTIVE = (TH_ST, DTH_ST)
 MOVING_FOOT_ACTIVE = (TH_ST, TH_SW, BETA, DTH_ST, DTH_SW, DBETA, WORK, FOOT_X, DFOOT_X, FRICTION_LOSS)
@@ -116,11 +117,9 @@ def n_guards(system):
 def rhs(system, x, u, p, dx):
     if system == SINGLE_SUPPORT:
         single_support_rhs(x, u, p, dx)
-    elif system == PUSH_OFF:
-        push_off_rhs(x, u, p, dx)
-    elif system == MOVING_FOOT:
+    elif system == PUSH_OFF or system == MOVING_FOOT:
         dx[:] = 0.0
-        _moving_foot_rhs(x, u, p, dx, np.empty((5, 5)), np.empty(5))
+        rhs_in(system, x, u, p, dx, np.empty((5, 5)), np.empty(5))
     elif system == SIMPLEST_WALKER:
         simplest_walker_rhs(x, p, dx)
     else:
@@ -137,14 +136,25 @@ def rhs_in(system, x, u, p, dx, mat, vec):
         dd1, dd2 = single_support_accel_sc(x, u, p, s1, c1, s2, c2)
         single_support_rates(x, u, dd1, dd2, dx)
     elif system == PUSH_OFF:
-        dd1, dd2, ddb, _, _ = push_off_solve_in(x, u, p, mat, vec)
+        dd1, dd2, ddb, toe_x, toe_y = push_off_solve_in(x, u, p, mat, vec)
         push_off_rates(x, u, dd1, dd2, ddb, dx)
+        _push_off_slide_rates(x, u, p, dd1, dd2, ddb, toe_x, toe_y, dx)
     elif system == MOVING_FOOT:
         _moving_foot_rhs(x, u, p, dx, mat, vec)
     elif system == SIMPLEST_WALKER:
         simplest_walker_rhs(x, p, dx)
     else:
         rimless_wheel_rhs(x, p, dx)
+
+
+@njit(cache=True, inline='always')
+def _push_off_slide_rates(x, u, p, dd1, dd2, ddb, toe_x, toe_y, dx):
+    """The four-bar's sliding front foot entries of ``dx`` (zero while it sticks: the rigid four-bar)."""
+    if x[SLIDE_DIR] != 0.0:
+        ffy = push_off_reactions_from(x, u, p, dd1, dd2, toe_x, toe_y)[1]
+        push_off_slide_rates(x, push_off_slide_accel(x, p, dd1, dd2, ddb), ffy, p, dx)
+    else:
+        dx[FOOT_X] = dx[DFOOT_X] = dx[FRICTION_LOSS] = 0.0
 
 
 @njit(cache=True, inline='always')
@@ -198,6 +208,7 @@ def guards_and_rhs(system, x, u, p, g, dx, mat, vec):
         dd1, dd2, ddb, toe_x, toe_y = push_off_solve_in(x, u, p, mat, vec)
         push_off_rates(x, u, dd1, dd2, ddb, dx)
         ffx, ffy, tx, ty = push_off_reactions_from(x, u, p, dd1, dd2, toe_x, toe_y)
+        _push_off_slide_rates(x, u, p, dd1, dd2, ddb, toe_x, toe_y, dx)
         _push_off_guards(x, u, p, ffx, ffy, tx, ty, g)
     elif system == MOVING_FOOT:
         fx, fy = _moving_foot_rhs(x, u, p, dx, mat, vec)
@@ -227,7 +238,8 @@ def _push_off_guards(x, u, p, ffx, ffy, tx, ty, g):
     g[TOE_OFF] = ty
     g[HEEL_DOWN] = x[BETA]
     g[FRONT_LIFT_OFF] = ffy
-    g[FRONT_SLIP] = p[FRICTION] * ffy - abs(ffx)
+    # While the front foot slides (foot_contact "slide_and_roll"), FRONT_SLIP is its stick guard σ ẋ_A.
+    g[FRONT_SLIP] = x[SLIDE_DIR] * x[DFOOT_X] if x[SLIDE_DIR] != 0.0 else p[FRICTION] * ffy - abs(ffx)
     g[TOE_SLIP] = p[FRICTION] * ty - abs(tx)
     g[FRONT_ZMP_TOE] = p[FOOT_TOE] * ffy + u[U_STANCE_ANKLE]
     g[FRONT_ZMP_HEEL] = p[FOOT_HEEL] * ffy - u[U_STANCE_ANKLE]

@@ -36,8 +36,12 @@ leaves its static friction cone, or whose centre of pressure would pass its toe 
     (``compass_gait.moving_heel_strike_rates``); the landing foot sticks flat. If the old stance foot does not
     leave the ground the walker comes to rest on two flat feet (a rolled foot drops flat: a simplification).
   Falls are then only real ones: the hip on the ground, the stance foot lifting off (a flat foot's normal force, or
-  both edges of a rolled one, unloaded), a non-finite state. Double
-  support (``PUSH_OFF``, ``REST``) keeps the rigid contact's falls.
+  both edges of a rolled one, unloaded), a non-finite state.
+In the four-bar (``PUSH_OFF``) the front foot slides too (``compass_gait.push_off_solve``: its ankle is free along
+the ground, its reaction on the cone's edge, F_x = −μd σ F_y): slip onset and stick as in ``MOVING`` (the
+``FRONT_SLIP`` guard); at toe-off a sliding front foot slides on in ``MOVING``, at heel-down it stops (``REST``).
+Not yet: the rear toe sliding, the front foot rolling in the four-bar, and any sliding or rolling on two flat
+feet (``REST``): those keep the rigid contact's falls.
 
 The walker's complete state is one float array (``N_WALKER``), so a batch of walkers is a 2-D array.
 """
@@ -356,17 +360,53 @@ def _apply_event(s, u, system, event, p, ws):
             _land_flat(s, p, ws)
     else:
         if event == sy.TOE_OFF:
-            s[MODE] = SINGLE
+            # A sliding front foot slides on as the stance foot of the moving-foot phase.
+            s[MODE] = SINGLE if s[SLIDE_DIR] == 0.0 else MOVING
             s[BETA] = 0.0
             s[DBETA] = 0.0
         elif event == sy.HEEL_DOWN:
+            if s[SLIDE_DIR] != 0.0:
+                _settle_four_bar_slide(s)
             come_to_rest(s)
         elif event == sy.FRONT_LIFT_OFF:
             _fall(s, FELL_LIFT_OFF)
+        elif event == sy.FRONT_SLIP and p[FOOT_CONTACT] != RIGID:
+            if s[SLIDE_DIR] != 0.0:
+                _four_bar_stick(s, u, p, ws)
+            else:
+                _start_sliding(s, _four_bar_reactions(s, u, p, ws)[0])
+                s[MODE] = PUSH_OFF
         elif event == sy.FRONT_SLIP or event == sy.TOE_SLIP:
             _fall(s, FELL_SLIP)
         else:
             _fall(s, FELL_ZMP)
+
+
+@njit(cache=True, inline='always')
+def _four_bar_reactions(s, u, p, ws):
+    """Ground reactions (front x, front y, toe x, toe y) of the four-bar at ``s``."""
+    dd1, dd2, _, toe_x, toe_y = push_off_solve_in(s, u, p, ws[WS_MAT:WS_MAT + 5, :5], ws[WS_VEC, :5])
+    return push_off_reactions_from(s, u, p, dd1, dd2, toe_x, toe_y)
+
+
+@njit(cache=True)
+def _settle_four_bar_slide(s):
+    """``_settle_slide`` in the four-bar: the toe, which stays put, is then nearer the moved front ankle."""
+    s[TOE_X] -= s[FOOT_X]
+    _settle_slide(s)
+
+
+@njit(cache=True, _nrt=False)
+def _four_bar_stick(s, u, p, ws):
+    """The four-bar's sliding front foot comes to rest relative to the ground: it sticks if the reaction that
+    needs lies in the static cone, else it slides on the other way (``_stick`` of the moving-foot phase)."""
+    _settle_four_bar_slide(s)
+    s[DFOOT_X] = 0.0
+    s[SLIDE_DIR] = 0.0
+    fx, fy = _four_bar_reactions(s, u, p, ws)[:2]
+    if abs(fx) > p[FRICTION] * fy:
+        _start_sliding(s, fx)
+        s[MODE] = PUSH_OFF
 
 
 @njit(cache=True, inline='always')
@@ -457,6 +497,8 @@ def walker_step_ws(s, u, p, dt, max_substep, ws):
             system = sy.SINGLE_SUPPORT
         elif mode == PUSH_OFF:
             system = sy.PUSH_OFF
+            if s[SLIDE_DIR] != 0.0:
+                s[SLIPPED] = 1.0
         else:
             system = sy.MOVING_FOOT
             if s[SLIDE_DIR] != 0.0:
@@ -508,13 +550,13 @@ def contact_summary_ws(s, u, p, ws):
         # On its toe or heel: the centre of pressure is at that edge, below the ankle by d0 cos β.
         return pivot_offset(s[PIVOT], p) * math.cos(s[BETA]), False
     if mode == PUSH_OFF:
-        dd1, dd2, _, toe_x, toe_y = push_off_solve_in(s, u, p, ws[WS_MAT:WS_MAT + 5, :5], ws[WS_VEC, :5])
-        _, ffy, _, ty = push_off_reactions_from(s, u, p, dd1, dd2, toe_x, toe_y)
+        _, ffy, _, ty = _four_bar_reactions(s, u, p, ws)
         total = ffy + ty
         if total <= 0.0:
             return 0.0, False
-        z = (-tau_front + ty * s[TOE_X]) / total
-        return z, s[TOE_X] <= z <= toe
+        toe_x = s[TOE_X] - s[FOOT_X]  # from the (sliding) front ankle
+        z = (-tau_front + ty * toe_x) / total
+        return z, toe_x <= z <= toe
     if mode == REST:
         _, ffy, _, rfy = rest_reactions(s, u, p)
         total = ffy + rfy
