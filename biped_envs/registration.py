@@ -5,8 +5,9 @@ from __future__ import annotations
 
 from biped_envs.envs.mujoco_ids import register_mujoco_envs, register_versions
 
-#: What each version changes in the analytic walker itself: v1's feet slide and roll (biped_envs.models.walker).
-ANALYTIC_VERSION_KWARGS = {1: {"foot_contact": "slide_and_roll"}}
+#: What each version changes in the analytic walker itself, beside the tasks' version kwargs: nothing yet (the
+#: sliding and rolling feet, ``foot_contact="slide_and_roll"``, are opt-in until they cover all of double support).
+ANALYTIC_VERSION_KWARGS: dict[int, dict] = {}
 ANALYTIC_TASKS = {
     "Passive": 1000,
     "Walk": 1000,

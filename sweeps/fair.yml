@@ -1,5 +1,5 @@
 # The fair rules-vs-learning comparison of issue 14: every walker and task at -v1 (rewards that pay walking, not
-# standing; the analytic feet slide and roll), the rules against plain PPO, residual PPO (the rule plus a learned
+# standing), the rules against plain PPO, residual PPO (the rule plus a learned
 # correction) and PPO warm-started by cloning the rule, with 5 training seeds each. Budgets are the most each
 # learner may take; the report states, per run, whether its evaluation curve has levelled off (agents/evaluate.py).
 # Sized for a cluster: about 200 learner trials of 1-2 M steps (`--backend ray --address ...`, README); resumable.

@@ -25,5 +25,6 @@ def test_every_env_of_a_v1_batch_follows_gym_make_with_seed_plus_its_index(env_i
 
 @pytest.mark.parametrize("task, task_kwargs, scale, env_kwargs", KERNEL_CASES)
 def test_the_kernels_v1_rewards_and_infos_are_the_task_methods_bit_for_bit(task, task_kwargs, scale, env_kwargs):
-    """With -v1's walker (ANALYTIC_VERSION_KWARGS: feet that slide and roll) and its rewards."""
-    kernels_are_methods(task, {**task_kwargs, "reward_version": 1}, scale, {**ANALYTIC_VERSION_KWARGS[1], **env_kwargs})
+    """With -v1's walker (ANALYTIC_VERSION_KWARGS) and its rewards."""
+    kernels_are_methods(task, {**task_kwargs, "reward_version": 1}, scale,
+                        {**ANALYTIC_VERSION_KWARGS.get(1, {}), **env_kwargs})

@@ -269,11 +269,12 @@ class CompassGaitEnv(gym.Env):
     friction cone (|F_x| > μs F_y), the centre of pressure would leave a foot (the ankle torque cannot be held), or
     the state stops being a solution of the dynamics (``"diverged"``: not finite, or a rate beyond half a turn per
     RK8 substep, or a reward that is not finite; that step returns the state the walker was in when it began);
-    ``info["fall_reason"]`` says which. With ``foot_contact="slide_and_roll"`` the
-    single-support stance foot instead slides (Coulomb friction μd F_y, sticking again when the slip velocity
-    returns to zero inside the static cone) and rolls on its toe or heel (landing flat again with a plastic
-    impact), so that in single support only the hip reaching the ground, a lift-off or a diverged state end the
-    episode (``biped_envs.models.walker``); double support keeps the rigid contact's limits. Every step's
+    ``info["fall_reason"]`` says which. With ``foot_contact="slide_and_roll"`` (opt-in, still being completed:
+    issue 15) the single-support stance foot instead slides (Coulomb friction μd F_y, sticking again when the slip
+    velocity returns to zero inside the static cone) and rolls on its toe or heel (landing flat again with a
+    plastic impact), and the four-bar's front foot slides, so that there only the hip reaching the ground, a
+    lift-off or a diverged state end the episode (``biped_envs.models.walker``); the rest of double support keeps
+    the rigid contact's limits. Every step's
     observation and reward are finite. Truncated by ``TimeLimit`` (``max_episode_steps`` of the registration).
 
     ## Info
@@ -305,11 +306,10 @@ class CompassGaitEnv(gym.Env):
     ## Version History
     * v1: rewards that order episodes as success does (the tasks' ``reward_version`` 1): no alive bonus, so that
       standing still (0) earns no more than a start that walks a few steps and falls, and a success the most;
-      ``Start`` also asks for ``Walk``'s mean speed (half the target). Dynamics: ``foot_contact="slide_and_roll"``,
-      single-support feet slide and roll instead of ending the episode (double support keeps the rigid limits).
+      ``Start`` also asks for ``Walk``'s mean speed (half the target). Dynamics unchanged (rigid feet; sliding
+      and rolling feet are the opt-in ``foot_contact="slide_and_roll"`` until they cover all of double support).
       Agents trained on v0 still load and run on v0, which stays registered unchanged.
-    * v0: initial version: an alive bonus every control step (standing still returns 200 on level ground),
-      ``foot_contact="rigid"``.
+    * v0: initial version: an alive bonus every control step (standing still returns 200 on level ground).
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
