@@ -157,9 +157,10 @@ class Task:
 
     def __post_init__(self) -> None:
         self.min_steps = check_integer("min_steps", self.min_steps, 0)
-        if isinstance(self.reward_version, bool) or self.reward_version not in REWARD_VERSIONS:
+        version = check_integer("reward_version", self.reward_version, min(REWARD_VERSIONS), max(REWARD_VERSIONS))
+        if version not in REWARD_VERSIONS:
             raise ValueError(f"reward_version must be one of {REWARD_VERSIONS}, got {self.reward_version!r}")
-        self.reward_version = int(self.reward_version)
+        self.reward_version = version
         if self.healthy_reward is None:
             self.healthy_reward = self.v0_healthy_reward if self.reward_version == 0 else 0.0
         self.healthy_reward = check_range("healthy_reward", self.healthy_reward, -1e3, 1e3)

@@ -208,7 +208,11 @@ def test_a_copy_of_an_analytic_env_keeps_its_parameter_array_read_only(make):
 
 def test_rl_zoo_trains_and_enjoys_with_the_readme_commands(tmp_path):
     """The README's RL Zoo commands, shortened: train with the project's hyperparameter file, then enjoy."""
-    pytest.importorskip("rl_zoo3")
+    import importlib.util
+
+    # Not importorskip: importing rl_zoo3 replaces Gymnasium's TimeLimit for the whole test session (gym_patches)
+    if importlib.util.find_spec("rl_zoo3") is None:
+        pytest.skip("rl_zoo3 is not installed (pip install -e '.[zoo]')")
     import subprocess
     import sys
     from pathlib import Path

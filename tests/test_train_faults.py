@@ -310,10 +310,11 @@ def test_the_best_model_is_written_atomically(tmp_path, monkeypatch):
 
 
 def test_the_checkpoint_interval_is_a_command_line_option(monkeypatch, tmp_path):
+    import agents.train
     import train as cli
 
-    seen = {}
-    monkeypatch.setattr(cli, "train", lambda *args, **kwargs: seen.update(kwargs) or tmp_path)
+    seen = {}  # train.py imports agents.train.train when it runs (its sweep workers set their threads first)
+    monkeypatch.setattr(agents.train, "train", lambda *args, **kwargs: seen.update(kwargs) or tmp_path)
     monkeypatch.setattr(sys, "argv", ["train.py", "--env", ENV, "--checkpoint-freq", "1000", "--overwrite"])
     cli.main()
     assert seen["checkpoint_freq"] == 1000 and seen["overwrite"] is True

@@ -20,7 +20,7 @@ from conftest import load_script
 
 ROOT = Path(__file__).resolve().parent.parent
 # Arguments that are no numbers (each checked on its own below) and those whose valid range depends on another.
-NOT_NUMBERS = {"task", "walker", "init_state", "render_mode"}
+NOT_NUMBERS = {"task", "walker", "init_state", "render_mode", "foot_contact"}
 PAIRS = {"push_force_range", "stance_half_angle_range"}
 NOT_REAL = ["0.5", True, np.bool_(False), 0.5 + 0j, None, [0.5]]
 
@@ -37,8 +37,10 @@ MUJOCO_CASES = [(f"biped_envs/{kind.capitalize()}WalkerRecover-v0", name) for ki
 
 
 def _takes_none(env_id: str, name: str) -> bool:
-    """None is this argument's default: the task's slope, the middle of the foot, the MuJoCo walker's own value."""
-    return name in ("slope", "ankle_from_heel") or "Walker" in env_id and name in mw.PHYSICAL_KWARGS
+    """None is this argument's default: the task's slope, the middle of the foot, Table 6.1's friction pair, the
+    reward version's alive bonus, the MuJoCo walker's own value."""
+    return name in ("slope", "ankle_from_heel", "friction", "static_friction", "dynamic_friction",
+                    "healthy_reward") or "Walker" in env_id and name in mw.PHYSICAL_KWARGS
 
 
 @pytest.mark.parametrize("env_id, name, value", [
@@ -242,3 +244,9 @@ def test_the_mujoco_walker_ends_on_the_step_that_diverges():
         diverged += info["fall_reason"] == "diverged"
         assert terminated or info["fall_reason"] != "diverged"
     assert diverged >= 1
+
+
+@pytest.mark.parametrize("value", ["sliding", "", None, 1, [0.5], ("rigid",)])
+def test_the_foot_contact_is_one_of_the_named_models(value):
+    with pytest.raises(ValueError, match="foot_contact must be one of"):
+        gym.make("biped_envs/CompassGaitWalk-v1", foot_contact=value)

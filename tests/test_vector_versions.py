@@ -20,7 +20,7 @@ from test_vector import test_the_kernels_rewards_and_infos_are_the_task_methods_
 ])
 def test_every_env_of_a_v1_batch_follows_gym_make_with_seed_plus_its_index(env_id, kwargs, scale, min_strikes,
                                                                           min_falls):
-    follows_gym_make(env_id, kwargs, scale, min_strikes, min_falls)
+    follows_gym_make(env_id, kwargs, scale, min_strikes, min_falls, 0)
 
 
 @pytest.mark.parametrize("task, task_kwargs, scale, env_kwargs", KERNEL_CASES)

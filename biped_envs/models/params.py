@@ -158,7 +158,7 @@ class CompassGaitParams:
         set_(self, "friction", mu_s)
         set_(self, "static_friction", mu_s)
         set_(self, "dynamic_friction", mu_d)
-        if self.foot_contact not in FOOT_CONTACTS:
+        if not isinstance(self.foot_contact, str) or self.foot_contact not in FOOT_CONTACTS:
             raise ValueError(f"foot_contact must be one of {sorted(FOOT_CONTACTS)}, got {self.foot_contact!r}")
         set_(self, "baumgarte_rate", check_range("baumgarte_rate", self.baumgarte_rate, 0.0, 1e3))
         array = np.zeros(N_PARAMS)
