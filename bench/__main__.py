@@ -366,9 +366,20 @@ def main() -> None:
     load.append(os.getloadavg()[0])
     text = report(rates, results, target_note, info, load, command.strip(), started, time.perf_counter() - t0)
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(text)
+    args.out.write_text(text + kept_sections(args.out))
     print(text)
     print(f"written to {args.out}")
+
+
+#: Sections of the report that other commands measure (biped_envs._compile's cold start): kept as they are.
+KEPT_SECTIONS = ("## Cold start",)
+
+
+def kept_sections(path: Path) -> str:
+    """The tail of the existing report from the first of ``KEPT_SECTIONS`` on ("" without one)."""
+    old = path.read_text() if path.exists() else ""
+    starts = [old.index(heading) for heading in KEPT_SECTIONS if heading in old]
+    return "\n" + old[min(starts):] if starts else ""
 
 
 if __name__ == "__main__":
