@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+import warnings
 
 import numpy as np
 from numba.core import event
@@ -28,6 +29,12 @@ EXPECTED_COLD_SECONDS = 240
 
 def warm_up() -> None:
     """Run each env path once (a few steps each), compiling or loading every kernel it calls."""
+    with warnings.catch_warnings():  # Gymnasium's "-v0 is out of date": the kernels are the same in every version
+        warnings.simplefilter("ignore", DeprecationWarning)
+        _run_every_env_path()
+
+
+def _run_every_env_path() -> None:
     import gymnasium as gym
 
     import biped_envs  # noqa: F401  (registers the envs)
@@ -72,10 +79,10 @@ def compile_times(events) -> dict[str, float]:
     """Wall seconds each kernel's compiles took, from numba's ``numba:compile`` events (inclusive: a kernel's time
     holds that of the kernels it compiled on the way)."""
     started, times = {}, {}
-    for timestamp, event in events:
-        dispatcher = event.data["dispatcher"]
-        key = (id(dispatcher), str(event.data["args"]))
-        if event.is_start:
+    for timestamp, compile_event in events:
+        dispatcher = compile_event.data["dispatcher"]
+        key = (id(dispatcher), str(compile_event.data["args"]))
+        if compile_event.is_start:
             started[key] = timestamp
         elif key in started:
             name = f"{dispatcher.py_func.__module__.rsplit('.', 1)[-1]}.{dispatcher.py_func.__name__}"
