@@ -218,7 +218,7 @@ def test_a_corrupt_newest_checkpoint_falls_back_to_the_previous_one(finished_run
     before = snapshot(out)
     resume(out)
     err = capfd.readouterr().err
-    assert "skipped a checkpoint: " in err and f"from checkpoints/step_512 (512 timesteps)" in err
+    assert "skipped a checkpoint: " in err and "from checkpoints/step_512 (512 timesteps)" in err
     assert_reads_as_uninterrupted(out, before, 512)
 
 

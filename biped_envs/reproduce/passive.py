@@ -86,7 +86,7 @@ def fig_3_6(section: Section, out: Path, fast: bool) -> None:
     ax.set_xlabel("step"), ax.set_ylabel("max |z_k − z*|")
     ax.set_title("convergence from the thesis' initial condition")
     ax.grid(alpha=0.3)
-    fig.suptitle(f"Passive compass gait on 3° at its limit cycle (mH = 10, m = 5, a = b = 0.5, L = 1)")
+    fig.suptitle("Passive compass gait on 3° at its limit cycle (mH = 10, m = 5, a = b = 0.5, L = 1)")
     fig.tight_layout()
     section.figure(fig, out, "fig_3_6_passive_step.png",
                    "Fig. 3.6: one passive step at the limit cycle (energies; angles and rates) and the approach to "

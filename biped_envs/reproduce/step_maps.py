@@ -154,7 +154,7 @@ def investigations(section: Section, out: Path, fast: bool) -> None:
                  f"{fmt(z4[2] * scale)}) — all four printed digits (−0.2989, 0.2989, 1.1413, 0.2167). It is now "
                  "`formulation=\"asano\"` of the `virtual_gravity` rule (the default stays `\"slope\"`); the table of "
                  "the virtual-slope section has both limit cycles of the rule itself.")
-    ka, kh = 7500.0, 5000.0
+    ka = 7500.0  # the ankle spring of the example (its hip spring, 5000, does not enter the first instant)
     th1, dth1 = THESIS_VIRTUAL_SLOPE_STATE[0], THESIS_VIRTUAL_SLOPE_STATE[2]
     inertia = params.hip_mass * params.leg_length ** 2 + params.leg_mass * (params.leg_com ** 2
                                                                              + params.leg_length ** 2)
