@@ -308,7 +308,11 @@ class CompassGaitEnv(gym.Env):
       standing still (0) earns no more than a start that walks a few steps and falls, and a success the most;
       ``Start`` also asks for ``Walk``'s mean speed (half the target). Dynamics unchanged (rigid feet; sliding
       and rolling feet are the opt-in ``foot_contact="slide_and_roll"`` until they cover all of double support).
-      Agents trained on v0 still load and run on v0, which stays registered unchanged.
+      Agents trained on v0 still load and run on v0, which stays registered with its rewards.
+    * Both versions, this release: a fix of the start from rest (a rear-ankle push that put the rear centre of
+      pressure past the toe while unloading the front foot left the walker standing still, counting heel strikes;
+      it now raises the rear heel). Only episodes that hit that frozen state change; the rules' seeded actions
+      are the same (``scripts/rule_action_hash.py``).
     * v0: initial version: an alive bonus every control step (standing still returns 200 on level ground).
     """
 
