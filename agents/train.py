@@ -271,12 +271,8 @@ def train(env_id: str, algo: str = "ppo", timesteps: float | None = None, seed: 
                 shutil.rmtree(out / name, ignore_errors=True) if (out / name).is_dir() else None
             raise
         runfolder.atomic_write_text(out / "config.yml", yaml.safe_dump(config, sort_keys=False))
-        callback = RunCallback(eval_env, out, Progress(), eval_freq, eval_episodes, checkpoint_freq, model)
-        try:
-            _learn(out, model, callback, total, progress_bar, resume=False)
-        finally:
-            venv.close()
-            eval_env.close()
+        _learn(out, venv, eval_env, model, Progress(), (eval_freq, eval_episodes, checkpoint_freq), total,
+               progress_bar, resume=False)
     return out
 
 
@@ -318,9 +314,13 @@ def _start_from_rule(out: Path, config: dict, model, venv) -> None:
         runfolder.save_policy(model, out / "cloned_model.zip")
 
 
-def _learn(out: Path, model, callback: RunCallback, total: int, progress_bar: bool, resume: bool) -> None:
-    """Learn up to ``total`` steps, then the last checkpoint and the final model; a full disk stops it with the
-    last good checkpoint named."""
+def _learn(out: Path, venv: VecEnv, eval_env: VecEnv, model, progress: Progress, schedule: tuple[int, int, int],
+           total: int, progress_bar: bool, resume: bool) -> None:
+    """Learn from ``progress`` (a fresh ``Progress`` or a resumed checkpoint's) up to ``total`` steps, evaluating
+    and checkpointing on ``schedule`` (eval_freq, eval_episodes, checkpoint_freq), then write the last checkpoint
+    and the final model and close both envs (``resume``: ``progress`` is a checkpoint's, maybe step 0's, so no
+    step-0 checkpoint and no reset of the step count); a full disk stops it with the last good checkpoint named."""
+    callback = RunCallback(eval_env, out, progress, *schedule, model)
     try:
         if not resume:
             callback.checkpoint()  # step 0: a run killed in its first rollout resumes from here
@@ -338,6 +338,9 @@ def _learn(out: Path, model, callback: RunCallback, total: int, progress_bar: bo
         raise RunFolderError(f"disk full while training in {out} at step {model.num_timesteps} ({error}); "
                              f"training stopped, last good checkpoint: {last}; free space and run again with "
                              "--resume") from error
+    finally:
+        venv.close()
+        eval_env.close()
 
 
 def _resume(out: Path, timesteps, progress_bar: bool, eval_freq: int, eval_episodes: int, checkpoint_freq: int,
@@ -363,10 +366,6 @@ def _resume(out: Path, timesteps, progress_bar: bool, eval_freq: int, eval_episo
         runfolder.atomic_write_text(out / "config.yml", yaml.safe_dump(config, sort_keys=False))
     venv, eval_env, model = _build(out, config, stats, verbose, append_monitor=True)
     runfolder.load_weights(model, weights, out / "checkpoints" / f"step_{progress.timesteps}.zip")
-    callback = RunCallback(eval_env, out, progress, eval_freq, eval_episodes, checkpoint_freq, model)
-    try:
-        _learn(out, model, callback, total, progress_bar, resume=True)
-    finally:
-        venv.close()
-        eval_env.close()
+    _learn(out, venv, eval_env, model, progress, (eval_freq, eval_episodes, checkpoint_freq), total, progress_bar,
+           resume=True)
     return out
