@@ -5,6 +5,7 @@ trials.
     python -m agents.experiment sweeps/results.yml                   # the report alone, from the finished trials
     python -m agents.experiment sweeps/results.yml --kept            # the report from the committed agents
     python -m agents.experiment sweeps/results.yml --summarise-only  # only rewrite docs/results/README.md
+    python -m agents.experiment sweeps/results.yml --kept --step-maps-only  # only the step maps, then the summary
 
 The sweep file's ``report`` section: ``out`` (the report's folder), ``episodes`` (per policy and training seed),
 ``push_forces`` (the success-against-push curve of the Recover tasks) and ``keep`` (a folder). With ``keep``, each
@@ -12,6 +13,10 @@ finished learner is copied as the RL Zoo's trained-agents collection does, to ``
 (``model.zip``, ``vecnormalize.npz``, ``config.yml`` and the training logs the report reads:
 ``eval/evaluations.npz``, ``wallclock.csv``), and the report evaluates the copies, so that
 ``python -m agents.evaluate`` reproduces every number without retraining.
+
+On the analytic tasks of ``STEP_MAP_TASKS`` the report also analyses each rule and each training seed with
+``biped_envs.step_map.analyse`` (limit cycle, eigenvalues of the step map, basin, the push that fells it) into
+``<task>/step_maps.csv``, a table of the summary.
 """
 
 from __future__ import annotations
@@ -28,6 +33,11 @@ from agents.evaluate import evaluate
 from agents.sweep import Sweep, check_keys, load_sweep, read_results, training_seconds
 
 REPORT_KEYS = ("out", "episodes", "push_forces", "keep")
+#: Tasks whose controllers the report analyses with biped_envs.step_map (the analytic walker, no disturbances).
+STEP_MAP_TASKS = ("CompassGaitWalk",)
+STEP_MAP_COLUMNS = ("controller", "theta_st", "dtheta_st", "dtheta_sw", "residual", "eig1", "eig2", "eig3",
+                    "eig_step_change", "basin_fraction", "kick_forward", "kick_backward", "push_forward",
+                    "push_backward")
 KEPT_FILES = ("model.zip", "vecnormalize.npz", "config.yml", "wallclock.csv", "eval/evaluations.npz")
 
 
@@ -73,8 +83,34 @@ def task_policies(sweep: Sweep, env_id: str, finished: set[str], kept: bool) -> 
     return rules + [f"{algo}:{','.join(runs)}" for (algo, _, _), runs in configs.items()]
 
 
-def build_report(sweep: Sweep, command: str, kept: bool = False) -> Path:
-    """Evaluate every task of the sweep with agents.evaluate into ``report.out``; write the summary there."""
+def write_step_maps(folder: Path, env_id: str, policies: list[str], env_kwargs: dict, **settings) -> Path:
+    """``folder/step_maps.csv``: ``biped_envs.step_map.analyse`` (with ``settings``) of each rule and each
+    training seed of ``policies`` (agents.evaluate's specs) on ``env_id``."""
+    import gymnasium as gym
+
+    from agents.policies import parse_policy
+    from biped_envs import step_map
+
+    env = gym.make(env_id, **env_kwargs)
+    rows = []
+    for spec in map(parse_policy, policies):
+        runs = [None] if spec.kind == "rule" else spec.runs
+        for run in runs:
+            label = spec.label if run is None else f"{spec.algo}:{run.name}"
+            rows.append(step_map.analyse(label, spec.build(env, run), env_id, **settings, **env_kwargs).row())
+    env.close()
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "step_maps.csv"
+    with open(path, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, STEP_MAP_COLUMNS)
+        writer.writeheader()
+        writer.writerows(rows)
+    return path
+
+
+def build_report(sweep: Sweep, command: str, kept: bool = False, step_maps_only: bool = False) -> Path:
+    """Evaluate every task of the sweep with agents.evaluate into ``report.out`` (``step_maps_only``: only the
+    step maps of ``STEP_MAP_TASKS``); write the summary there."""
     report = sweep.report or {}
     check_keys(report, REPORT_KEYS, "report")
     learners = [(t.controller, t.env_id, t.seed) for t in sweep.trials if not t.is_rule]
@@ -95,12 +131,18 @@ def build_report(sweep: Sweep, command: str, kept: bool = False) -> Path:
         if len(env_kwargs) > 1:
             raise ValueError(f"report: the trials of {env_id} have different env_kwargs {sorted(env_kwargs)}; a "
                              "report compares controllers on one env")
-        started = time.time()
-        evaluate(env_id, task_policies(sweep, env_id, finished, kept), episodes=int(report.get("episodes", 50)),
-                 out=out / task_name(env_id), env_kwargs=json.loads(env_kwargs.pop()),
-                 push_forces=report.get("push_forces") if "Recover" in env_id else None)
-        timings.setdefault(env_id, {})["evaluate"] = time.time() - started
-        print(f"{env_id}: evaluated in {time.time() - started:.0f} s", flush=True)
+        policies, kwargs = task_policies(sweep, env_id, finished, kept), json.loads(env_kwargs.pop())
+        if not step_maps_only:
+            started = time.time()
+            evaluate(env_id, policies, episodes=int(report.get("episodes", 50)), out=out / task_name(env_id),
+                     env_kwargs=kwargs, push_forces=report.get("push_forces") if "Recover" in env_id else None)
+            timings.setdefault(env_id, {})["evaluate"] = time.time() - started
+            print(f"{env_id}: evaluated in {time.time() - started:.0f} s", flush=True)
+        if task_name(env_id) in STEP_MAP_TASKS:
+            started = time.time()
+            write_step_maps(out / task_name(env_id), env_id, policies, kwargs)
+            timings.setdefault(env_id, {})["step_maps"] = time.time() - started
+            print(f"{env_id}: step maps in {time.time() - started:.0f} s", flush=True)
         timing_file.write_text(json.dumps(timings, indent=1))
     path = write_summary(out, command, sweep.env_ids)
     print(f"wrote {path}")
@@ -123,7 +165,7 @@ def write_summary(out: Path, command: str, env_ids: list[str]) -> Path:
              "95 % bootstrap CI; for PPO also the IQM over training seeds.", "",
              "| task | policy | success | PPO IQM (seeds) | speed (m/s) | COT | falls |",
              "| --- | --- | --- | --- | --- | --- | --- |"]
-    reach_lines = []
+    reach_lines, step_map_lines = [], []
     for env_id in env_ids:
         if env_id not in timings:
             continue
@@ -143,17 +185,46 @@ def write_summary(out: Path, command: str, env_ids: list[str]) -> Path:
             total = "–" if total is None else f"{total:.0f}"
             reach_lines.append(f"| {folder.name} | {Path(row['run_path']).name} | {float(row['target']):.2f} | "
                                f"{steps} | {wall} | {float(row['budget_timesteps']):.0f} | {total} |")
+        for row in _read_csv(folder / "step_maps.csv"):
+            step_map_lines.append(step_map_line(folder.name, row))
     if reach_lines:
         lines += ["", "## How long PPO takes to reach the best rule's success rate", "",
-                  "Timesteps and training wall time (on the machine that trained it, shared with the trials beside it) "
+                  ("Timesteps and training wall time (on the machine that trained it, shared with the trials beside it) "
                   "at the first "
                   "periodic evaluation (10 episodes) whose success rate reached the best rule's; the budget is the "
-                  "run's length.", "",
+                  "run's length."), "",
                   "| task | agent | rule success | timesteps | wall (s) | budget (timesteps) | run wall time (s) |",
                   "| --- | --- | --- | --- | --- | --- | --- |"] + reach_lines
+    if step_map_lines:
+        lines += ["", "## Step maps: limit cycle, eigenvalues, basin, and the push that fells each controller", "",
+                  ("`biped_envs.step_map.analyse` of each rule and training seed above on its task's env (section: "
+                  "just after a heel strike, z = (θ_st, θ̇_st, θ̇_sw)): the period-one gait, the moduli of the "
+                  "step map's eigenvalues (a perturbation shrinks by |λ|max per stride), the fraction of a 30 × 30 "
+                  "grid of post-impact (θ_st, θ̇_st) that returns to the gait, and the smallest θ̇_st kick and "
+                  "0.1 s hip push at the heel strike after which it falls within 1000 control steps (> max: none "
+                  "up to 2 rad/s, 150 N). Why they differ: [../thesis/README.md](../thesis/README.md), section "
+                  "*Beyond the thesis: basins of attraction and closed-loop step maps*."), "",
+                  ("| task | controller | limit cycle (θ_st, θ̇_st, θ̇_sw) | eigenvalue moduli | basin | "
+                  "kick (rad/s, +fwd / −back) | push (N, +fwd / −back) |"),
+                  "| --- | --- | --- | --- | --- | --- | --- |"] + step_map_lines
     path = out / "README.md"
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+def step_map_line(task: str, row: dict) -> str:
+    """One row of the summary's step-map table from a row of ``step_maps.csv``."""
+    def bound(name: str) -> str:
+        value = float(row[name])
+        return "> max" if value == float("inf") else f"{value:.3g}"
+
+    if row["theta_st"] in ("", "nan"):
+        return f"| {task} | {row['controller']} | no period-one gait | | | | |"
+    cycle = ", ".join(f"{float(row[c]):.4f}" for c in ("theta_st", "dtheta_st", "dtheta_sw"))
+    moduli = ", ".join(f"{float(row[c]):.3f}" for c in ("eig1", "eig2", "eig3"))
+    return (f"| {task} | {row['controller']} | {cycle} | {moduli} | {float(row['basin_fraction']):.3f} | "
+            f"+{bound('kick_forward')} / −{bound('kick_backward')} | +{bound('push_forward')} / "
+            f"−{bound('push_backward')} |")
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -161,13 +232,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("sweep", type=Path, nargs="?", default=Path("sweeps/results.yml"), help="the sweep file")
     parser.add_argument("--kept", action="store_true", help="evaluate the agents in the report's keep folder")
     parser.add_argument("--summarise-only", action="store_true", help="only rewrite the summary README.md")
+    parser.add_argument("--step-maps-only", action="store_true",
+                        help="only the step maps of the analytic tasks (no evaluation), then the summary")
     args = parser.parse_args(argv)
     sweep = load_sweep(args.sweep)
     command = " ".join(["python -m agents.experiment", *(sys.argv[1:] if argv is None else argv)])
     if args.summarise_only:
         print(f"wrote {write_summary(report_folder(sweep), command, sweep.env_ids)}")
         return
-    build_report(sweep, command, args.kept)
+    build_report(sweep, command, args.kept, args.step_maps_only)
 
 
 if __name__ == "__main__":

@@ -41,7 +41,12 @@ from biped_envs.models.params import (
 )
 from biped_envs.models.rimless_wheel import rimless_wheel_impact_ratio
 from biped_envs.models.simplest_walker import simplest_walker_heel_strike
-from biped_envs.models.systems import HEEL_STRIKE, RIMLESS_WHEEL, SIMPLEST_WALKER, SINGLE_SUPPORT
+from biped_envs.models.systems import (
+    HEEL_STRIKE,
+    RIMLESS_WHEEL,
+    SIMPLEST_WALKER,
+    SINGLE_SUPPORT,
+)
 
 Stepper = Callable[[np.ndarray], np.ndarray]
 TorquePolicy = Callable[[np.ndarray], np.ndarray]
@@ -80,7 +85,7 @@ def compass_gait_stepper(params: CompassGaitParams, policy: TorquePolicy | None 
     (torques in N·m, held over each control step ``dt``), zero torque when omitted."""
     p = params.as_array()
     u = np.zeros(N_INPUT)
-    n_steps = int(math.ceil(max_time / dt))
+    n_steps = math.ceil(max_time / dt)
 
     def step(z: np.ndarray) -> np.ndarray:
         s = wk.new_walker_state()
@@ -112,7 +117,7 @@ def simplest_walker_stepper(params: SimplestWalkerParams, max_time: float = 20.0
         _, event = integrate(SIMPLEST_WALKER, x, u, p, max_time, substep, out)
         if event != HEEL_STRIKE:
             return np.full(3, np.nan)
-        th1, th2, dth1, dth2 = simplest_walker_heel_strike(out[TH_ST], out[TH_SW], out[DTH_ST])
+        th1, _th2, dth1, dth2 = simplest_walker_heel_strike(out[TH_ST], out[TH_SW], out[DTH_ST])
         return np.array([th1, dth1, dth2])
 
     return step
@@ -236,7 +241,8 @@ def basin_of_attraction(envs, z_star: np.ndarray, starts: np.ndarray, policy=Non
     fixed point ``z_star``: walked ``control_steps`` without an episode end, last post-impact point within ``tol``.
 
     Each env starts at its row through ``reset(options={"init_state": states})``; ``policy`` has SB3's ``predict``
-    on the batch of observations (zero action when None).
+    on the batch of observations (zero action when None), its ``state`` (a rule's memory, one row per env) passed
+    back at each step and ``episode_start`` True at each env's first step.
     """
     starts = np.asarray(starts, dtype=float)
     n = len(starts)
@@ -247,9 +253,13 @@ def basin_of_attraction(envs, z_star: np.ndarray, starts: np.ndarray, policy=Non
     alive = np.ones(n, dtype=bool)
     last = np.full((n, 3), np.nan)
     zero = np.zeros((n,) + envs.single_action_space.shape, dtype=np.float32)
+    state, episode_start = None, np.ones(n, dtype=bool)
     for _ in range(control_steps):
-        action = zero if policy is None else policy.predict(obs, deterministic=True)[0]
+        action = zero
+        if policy is not None:
+            action, state = policy.predict(obs, state=state, episode_start=episode_start, deterministic=True)
         obs, _, terminated, truncated, info = envs.step(action)
+        episode_start = np.asarray(terminated) | np.asarray(truncated)
         struck = alive & np.asarray(info["heel_strike"], dtype=bool)
         last[struck] = state_to_section(np.asarray(info["post_impact_state"])[struck].T).T
         alive &= ~(np.asarray(terminated) | np.asarray(truncated))

@@ -76,8 +76,15 @@ def test_step_maps_of_the_passive_walker_and_the_controllers(page):
     n = numbers(page, "Beyond the thesis: basins")
     # The rule replaces the slope and nothing else: its step map is the passive 4° gait's (docs/physics_numbers.md).
     assert n["virtual_gravity_spectral_radius"] == pytest.approx(0.5609, abs=2e-3)
-    assert n["ppo_spectral_radius"] < 1.0
-    assert 0.0 < n["ppo_basin_fraction"] < 1.0
+    assert n["passive_spectral_radius"] == pytest.approx(0.5800, abs=1e-4)
+    for k in ("passive", "thesis", "virtual_gravity", "ppo_walk_seed0"):
+        assert n[f"{k}_residual"] < 1e-9 and n[f"{k}_eig_step_change"] < 1e-2
+        assert n[f"{k}_spectral_radius"] < 1.0
+    assert 0.0 < n["ppo_walk_seed0_basin_fraction"] < 1.0
+    # The thesis rule corrects the energy: it holds more of the grid and stands larger backward pushes than the
+    # virtual slope, which only inherits the passive gait.
+    assert n["thesis_basin_fraction"] > n["virtual_gravity_basin_fraction"]
+    assert n["thesis_push_backward"] > n["virtual_gravity_push_backward"]
 
 
 def test_every_claim_has_a_verdict_and_the_known_thesis_errors_are_called_so(page):

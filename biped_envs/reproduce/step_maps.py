@@ -10,38 +10,102 @@ import gymnasium as gym
 import numpy as np
 
 import rule_baselines
-from biped_envs import analysis
+from biped_envs import step_map
 from biped_envs.models import walker as wk
-from biped_envs.models.compass_gait import N_INPUT, TH_ST, TH_SW, U_TRAILING_ANKLE, rest_reactions
+from biped_envs.models.compass_gait import (
+    N_INPUT,
+    TH_ST,
+    TH_SW,
+    U_TRAILING_ANKLE,
+    rest_reactions,
+)
 from biped_envs.models.params import CompassGaitParams
 from biped_envs.reproduce.page import Section, fmt
-from biped_envs.tasks import THESIS_VIRTUAL_SLOPE_STATE
+from biped_envs.tasks import THESIS_PASSIVE_STATE, THESIS_VIRTUAL_SLOPE_STATE
 
-PPO_RUN = Path(__file__).resolve().parents[2] / "trained_agents" / "ppo" / "CompassGaitWalk-v0_seed0"
-
-
-def basin(env_id: str, z_star: np.ndarray, policy, theta: np.ndarray, rate: np.ndarray, control_steps: int,
-          **env_kwargs) -> np.ndarray:
-    """``analysis.basin_of_attraction`` over the grid θ_st × θ̇_st (θ_sw = −θ_st, θ̇_sw = z*'s), rows θ."""
-    starts = np.array([(t, r, z_star[2]) for t in theta for r in rate])
-    envs = gym.make_vec(env_id, num_envs=len(starts), **env_kwargs)
-    inside = analysis.basin_of_attraction(envs, z_star, starts, policy, control_steps)
-    envs.close()
-    return inside.reshape(len(theta), len(rate))
+PPO_RUNS = Path(__file__).resolve().parents[2] / "trained_agents" / "ppo"
 
 
-def closed_loop_fixed_point(env, policy, guess: np.ndarray):
-    stepper = analysis.env_stepper(env, policy)
-    z = np.asarray(guess, dtype=float)
-    for _ in range(30):  # walk towards the attractor first: Newton then starts close to it
-        nxt = stepper(z)
-        if not np.all(np.isfinite(nxt)):
-            return None, stepper
-        z = nxt
-    try:
-        return analysis.find_fixed_point(stepper, z, tol=1e-9), stepper
-    except RuntimeError:
-        return None, stepper
+def controllers(walk, fast: bool) -> dict[str, tuple[object, dict]]:
+    """label → (policy, ``step_map.analyse``'s keyword arguments) of the section's table: the passive walker of the
+    thesis' 3° slope, the two walking rules, and the PPO agents of ``trained_agents/`` for CompassGaitWalk and,
+    trained under pushes, CompassGaitRecover (``fast``: the first Walk seed only)."""
+    from agents.policies import load_ppo
+    from biped_envs.reproduce.passive import THESIS_SLOPE
+
+    passive_guess = np.array(THESIS_PASSIVE_STATE)[[0, 2, 3]]
+    chosen = {"passive, 3° slope": (None, {"slope": THESIS_SLOPE, "guess": passive_guess}),
+              "rule:thesis": (rule_baselines.make("thesis", walk), {}),
+              "rule:virtual_gravity": (rule_baselines.make("virtual_gravity", walk, slope=math.radians(4.0)), {})}
+    runs = sorted(PPO_RUNS.glob("CompassGaitWalk-v0_seed*"))[:1] if fast else \
+        sorted(PPO_RUNS.glob("CompassGaitWalk-v0_seed*")) + sorted(PPO_RUNS.glob("CompassGaitRecover-v0_seed*"))
+    for run in runs:
+        chosen[f"ppo:{run.name}"] = (load_ppo(run), {})
+    return chosen
+
+
+def key(label: str) -> str:
+    """The section's ``numbers`` prefix of a controller: passive, thesis, virtual_gravity, ppo_walk_seed<k>,
+    ppo_recover_seed<k>."""
+    if label.startswith("ppo:"):
+        task, seed = label.removeprefix("ppo:CompassGait").split("-v0_")
+        return f"ppo_{task.lower()}_{seed}"
+    return label.split(",")[0].removeprefix("rule:")
+
+
+def bound(value: float) -> str:
+    return "> max" if math.isinf(value) else f"{value:.3g}"
+
+
+def why(results: list[step_map.StepMapResult]) -> str:
+    """Per controller, what its eigenvalues, basin and falling push say about its recovery, from the numbers."""
+    from biped_envs.reproduce.passive import passive_fixed_point
+    from biped_envs.tasks import RecoverTask, WalkTask
+
+    rho_4 = passive_fixed_point(math.radians(4.0)).spectral_radius
+    recover, walk_noise = RecoverTask(), WalkTask().reset_noise_scale
+    lines = []
+    for r in results:
+        if r.fixed is None:
+            lines.append(f"- **{r.label}**: no period-one gait (the walker falls or Newton finds none).")
+            continue
+        rho, frac = r.moduli[0], 100 * r.basin_fraction
+        strides = math.log(0.01) / math.log(rho) if 0 < rho < 1 else math.inf
+        pair = "a complex pair (the error alternates from stride to stride as it shrinks)" if np.any(
+            np.abs(r.fixed.eigenvalues.imag) > 1e-6 * rho) else "real"
+        head = (f"- **{r.label}**: |λ|max = {rho:.3f} ({pair}; a small error shrinks to 1 % in {strides:.1f} "
+                f"strides), basin {frac:.1f} % of the grid, falling push +{bound(r.push[0])} / −{bound(r.push[1])} "
+                "N. ")
+        if r.label.startswith("passive"):
+            body = ("The reference: no control, the slope feeds what the heel strike takes; nothing but the "
+                    "passive dynamics pulls an error back.")
+        elif r.label == "rule:virtual_gravity":
+            body = (f"It replaces the slope by a virtual one and nothing else: its step map is the passive walker's "
+                    f"of 4° (|λ|max {rho_4:.4f} from the analytic stepper; the rule's torque is held over each "
+                    "control step), with the passive walker's narrow basin. It corrects no error of its own: a "
+                    "backward push takes the kinetic energy the walker needs to vault over its stance leg and "
+                    "nothing gives it back, so a small one fells it.")
+        elif r.label == "rule:thesis":
+            body = (f"The hip servoes the swing leg to a fixed step angle, so the next heel strike lands at nearly "
+                    f"the same angle whatever the start (the other two eigenvalues are {r.moduli[1]:.3f} and "
+                    f"{r.moduli[2]:.3f}), and the stance ankle regulates the energy to a target, pushing while "
+                    "short of it and damping while above: what is left of an error is the energy's, corrected "
+                    "within a stride or two. That feedback acts far from the gait too, hence the largest basin and "
+                    "push margins of the table; only a backward push that stops it short of vaulting fells it.")
+        elif "Recover" in r.label:
+            body = (f"Trained under pushes of {recover.push_force_range[0]:g}–{recover.push_force_range[1]:g} N for "
+                    f"{recover.push_duration:g} s (the Recover task), here on the same level walker without them.")
+        else:
+            body = (f"Its own short, slow gait (θ_st = {r.fixed.point[0]:.3f}) contracts fastest near the cycle, "
+                    f"but it was trained from starts within ±{walk_noise:g} of the thesis gait: away from the states "
+                    "it learned from, nothing holds it, and its basin and push margins are a fraction of the "
+                    "thesis rule's. Small eigenvalues are a local property; recovery from a push is a global one, "
+                    "which the basin and the falling push measure.")
+        lines.append(head + body)
+    lines.append(f"The Recover task pushes with {recover.push_force_range[0]:g}–{recover.push_force_range[1]:g} N "
+                 f"for {recover.push_duration:g} s at random times: a controller that a smaller push at the heel "
+                 "strike fells cannot pass it (docs/results: Recover).")
+    return "\n".join(lines)
 
 
 def step_maps(section: Section, out: Path, fast: bool) -> None:
@@ -50,73 +114,65 @@ def step_maps(section: Section, out: Path, fast: bool) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from agents.policies import load_ppo
-    from biped_envs.reproduce.passive import THESIS_SLOPE, passive_fixed_point
-
-    n = 10 if fast else 60
-    control_steps = 250 if fast else 1000
-    z_p = passive_fixed_point(THESIS_SLOPE).point
-    theta = np.linspace(-0.45, -0.02, n)
-    rate = np.linspace(0.4, 2.0, n)
-    passive_basin = basin("biped_envs/CompassGaitPassive-v0", z_p, None, theta, rate, control_steps,
-                          max_episode_steps=control_steps + 1)
-    walk = gym.make("biped_envs/CompassGaitWalk-v0", max_episode_steps=100000)
-    controllers = {"rule:virtual_gravity": rule_baselines.make("virtual_gravity", walk, slope=math.radians(4.0)),
-                   "ppo:CompassGaitWalk-v0_seed0": load_ppo(PPO_RUN)}
-    rows, basins = [], {"passive (3° slope)": (passive_basin, z_p)}
-    fp = passive_fixed_point(THESIS_SLOPE)
-    kick_p = analysis.smallest_falling_kick(analysis.compass_gait_stepper(CompassGaitParams(slope=THESIS_SLOPE)),
-                                            z_p, 10 if fast else 30, 8 if fast else 16)
-    rows.append(["passive, 3° slope", ", ".join(fmt(v) for v in z_p),
-                 ", ".join(fmt(m, 3) for m in np.sort(np.abs(fp.eigenvalues))[::-1]), f"{passive_basin.mean():.3f}",
-                 f"+{kick_p[0]:.3f} / −{kick_p[1]:.3f}"])
-    guess = np.array(THESIS_VIRTUAL_SLOPE_STATE)[[0, 2, 3]]
-    for label, policy in controllers.items():
-        fixed, stepper = closed_loop_fixed_point(walk, policy, guess)
-        if fixed is None:
-            rows.append([label, "no period-one gait found", "", "", ""])
+    grid = 10 if fast else 30
+    settings = {"grid": grid, "control_steps": 250 if fast else 1000, "points": 8 if fast else 24, "rounds": 2}
+    walk = gym.make(step_map.WALK_ID)
+    results = [step_map.analyse(label, policy, **settings, **kwargs)
+               for label, (policy, kwargs) in controllers(walk, fast).items()]
+    walk.close()
+    rows = []
+    for r in results:
+        n = section.numbers
+        k = key(r.label)
+        if r.fixed is None:
+            rows.append([r.label, "no period-one gait found", "", "", "", ""])
             continue
-        b = basin("biped_envs/CompassGaitWalk-v0", fixed.point, policy, theta, rate, control_steps,
-                  max_episode_steps=control_steps + 1)
-        basins[label] = (b, fixed.point)
-        kick = analysis.smallest_falling_kick(stepper, fixed.point, 5 if fast else 20, 6 if fast else 12)
-        rows.append([label, ", ".join(fmt(v) for v in fixed.point),
-                     ", ".join(fmt(m, 3) for m in np.sort(np.abs(fixed.eigenvalues))[::-1]), f"{b.mean():.3f}",
-                     f"+{kick[0]:.3f} / −{kick[1]:.3f}"])
-        key = "ppo" if label.startswith("ppo") else "virtual_gravity"
-        section.numbers[f"{key}_spectral_radius"] = fixed.spectral_radius
-        section.numbers[f"{key}_basin_fraction"] = float(b.mean())
-        section.numbers[f"{key}_theta"] = float(fixed.point[0])
-    section.numbers["passive_basin_fraction"] = float(passive_basin.mean())
-    fig, axes = plt.subplots(1, len(basins), figsize=(5 * len(basins), 4.2), squeeze=False)
-    for ax, (label, (b, z)) in zip(axes[0], basins.items()):
-        ax.pcolormesh(rate, theta, b.astype(float), shading="nearest", cmap="Greens", vmin=0, vmax=1)
-        ax.plot([z[1]], [z[0]], "r*", markersize=10)
+        n.update({f"{k}_spectral_radius": float(r.moduli[0]), f"{k}_basin_fraction": r.basin_fraction,
+                  f"{k}_theta": float(r.fixed.point[0]), f"{k}_residual": r.fixed.residual,
+                  f"{k}_eig_step_change": r.eigenvalue_step_change,
+                  f"{k}_push_forward": r.push[0], f"{k}_push_backward": r.push[1],
+                  f"{k}_kick_forward": r.kick[0], f"{k}_kick_backward": r.kick[1]})
+        rows.append([r.label, ", ".join(fmt(v) for v in r.fixed.point),
+                     ", ".join(fmt(m, 3) for m in r.moduli) + f" ({r.eigenvalue_step_change:.0e})",
+                     f"{r.basin_fraction:.3f}", f"+{bound(r.kick[0])} / −{bound(r.kick[1])}",
+                     f"+{bound(r.push[0])} / −{bound(r.push[1])}"])
+    found = [r for r in results if r.basin is not None]
+    cols = min(3, len(found))
+    fig, axes = plt.subplots(-(-len(found) // cols), cols, figsize=(4.6 * cols, 3.9 * -(-len(found) // cols)),
+                             squeeze=False)
+    for ax in axes.flat[len(found):]:
+        ax.remove()
+    for ax, r in zip(axes.flat, found):
+        ax.pcolormesh(r.rate, r.theta, r.basin.astype(float), shading="nearest", cmap="Greens", vmin=0, vmax=1)
+        ax.plot([r.fixed.point[1]], [r.fixed.point[0]], "r*", markersize=10)
         ax.set_xlabel("post-impact θ̇_st (rad/s)"), ax.set_ylabel("post-impact θ_st (rad)")
-        ax.set_title(f"{label}: {100 * b.mean():.1f} % of the grid", fontsize=9)
-    fig.suptitle(f"Basins of attraction on the section θ_sw = −θ_st, θ̇_sw = its limit cycle's "
-                 f"({n} × {n} starts, batched env, {control_steps} control steps)", fontsize=10)
+        ax.set_title(f"{r.label}: {100 * r.basin_fraction:.1f} % of the grid", fontsize=9)
+    fig.suptitle(f"Basins of attraction on the section θ_sw = −θ_st, θ̇_sw = its limit cycle's ({grid} × {grid} "
+                 f"starts, batched env, {settings['control_steps']} control steps)", fontsize=10)
     fig.tight_layout()
-    section.figure(fig, out, "basins.png", "Basins of attraction of the passive walker and two closed-loop "
-                   "controllers (green: converges to the limit cycle, red star)")
-    section.table(["walker", "limit cycle (θ_st, θ̇_st, θ̇_sw)", "|eigenvalues| of the step map",
-                   "basin (fraction of the grid)", "θ̇_st kick that leaves it (rad/s, +fwd / −back)"], rows)
-    section.text("The step map of any controller is `biped_envs.analysis.env_stepper(env, policy)` (any object "
-                 "with SB3's `predict`); its fixed point and eigenvalues come from `find_fixed_point`, the basin "
-                 "from `analysis.basin_of_attraction` (one batched env, one start per env via "
-                 "`reset(options={\"init_state\": states})`), the kick from `analysis.smallest_falling_kick`: the "
-                 "smallest change of the stance rate just after a heel strike after which the walker falls within "
-                 "the next steps (bisection). Rules that remember (the `thesis` rule) need their memory carried "
-                 "through the batch and are not in the table.")
-    n = section.numbers
-    if "ppo_spectral_radius" in n and "virtual_gravity_spectral_radius" in n:
-        section.text(f"Why one recovers and the other does not: the PPO policy's step map contracts a perturbation "
-                     f"to {n['ppo_spectral_radius']:.3f} of itself per step (virtual gravity: "
-                     f"{n['virtual_gravity_spectral_radius']:.3f}, the passive gait's own rate, since the rule only "
-                     f"replaces the slope), and its basin covers {100 * n['ppo_basin_fraction']:.1f} % of the grid "
-                     f"against {100 * n['virtual_gravity_basin_fraction']:.1f} %: virtual gravity corrects nothing, "
-                     "it inherits the passive walker's narrow basin on level ground. PPO walks its own gait "
-                     f"(post-impact θ_st = {n['ppo_theta']:.3f}), far from the thesis' one.")
+    section.figure(fig, out, "basins.png", "Basins of attraction of the passive walker and the closed-loop "
+                   "controllers (green: back on the limit cycle, red star, within 1e-2)")
+    section.table(["controller", "limit cycle (θ_st, θ̇_st, θ̇_sw)",
+                   "|eigenvalues| of the step map (change with a 10× smaller step)", "basin (fraction of the grid)",
+                   "θ̇_st kick that fells it (rad/s, +fwd / −back)",
+                   f"hip push that fells it (N for {results[0].push_duration:g} s, +fwd / −back)"], rows)
+    section.text("`biped_envs.step_map.analyse(label, policy)` does it for any controller with SB3's `predict` on "
+                 "CompassGaitWalk (the passive walker: no policy, on a 3° slope): the fixed point of the stride map "
+                 "`analysis.env_stepper` by Newton (|P(z*) − z*| < 1e-9) after 30 strides towards it, the "
+                 "eigenvalues of its Jacobian by central differences of 1e-4 (in brackets, how much their moduli "
+                 "change with a step of 1e-5: the difference quotient has settled; the env's map is smooth to about "
+                 "1e-9, which a step of 1e-6 would turn into errors of 1e-3), the basin in one batched env "
+                 "(one start per env; a controller's memory, SB3's `state`, is carried through the batch; back within "
+                 "1e-2 of the cycle), and the "
+                 "smallest falling perturbations at the limit cycle's heel strike: a change of θ̇_st, and a "
+                 "horizontal push on the hip held for 0.1 s (the Recover task's duration), each by two batched "
+                 f"scans of the magnitude ({settings['points']} values per side each; the walker must still be "
+                 f"walking after {settings['control_steps']} control steps). '> max': nothing up to 2 rad/s or "
+                 "150 N fells it (the falling magnitudes need not form an interval: `step_map.smallest_falling`). "
+                 "The same table for the agents of the rules-vs-PPO experiment is in "
+                 "[../results/README.md](../results/README.md).")
+    section.text("Why one controller recovers and another does not (|λ|max: how fast an error dies; the basin and "
+                 "the falling push: how large an error can be):\n\n" + why(results))
 
 
 def rest_push_table(half_angle: float = 0.2) -> list[list[str]]:
