@@ -12,9 +12,9 @@ heel strike", ``z = (θ_st, θ̇_st, θ̇_sw)`` with ``θ_sw = −θ_st`` (``bip
   difference step is ten times smaller: the check that the quotient has settled. The env's step map is smooth to
   about 1e-9 only (its events are located to a tolerance), which a step of 1e-6 turns into errors of 1e-3 in the
   moduli; between 1e-5 and 1e-3 they agree to 1e-4;
-- (the env's controller acts every ``dt`` from the episode's start, so the stride map restarts that clock at each
+  The env's controller acts every ``dt`` from the episode's start, so the stride map restarts that clock at each
   heel strike; in one long episode the clock's phase at the heel strikes wanders, and the gait with it, by about
-  1e-4 in z;)
+  1e-4 in z;
 - the basin of attraction over a grid θ_st × θ̇_st of the section (θ̇_sw at the limit cycle's), in one batched env
   (``analysis.basin_of_attraction``, which carries a controller's memory through the batch);
 - the smallest falling perturbations at the limit cycle's section point: a kick to the stance rate θ̇_st, and a
@@ -31,6 +31,7 @@ import gymnasium as gym
 import numpy as np
 
 from biped_envs import analysis
+from biped_envs.models.params import check_range
 from biped_envs.tasks import THESIS_VIRTUAL_SLOPE_STATE, WalkTask
 
 WALK_ID = "biped_envs/CompassGaitWalk-v0"
@@ -48,6 +49,13 @@ class SectionPushTask(WalkTask):
     name: str = "SectionPush"
     forces: np.ndarray | float = 0.0
     duration: float = 0.1
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self.duration = check_range("duration", self.duration, 0.0, 10.0, low_open=True)
+        self.forces = np.asarray(self.forces, dtype=float) if np.ndim(self.forces) else float(self.forces)
+        if not np.all(np.abs(self.forces) <= 1e4):
+            raise ValueError(f"forces must lie in [-1e4, 1e4] N, got {self.forces!r}")
 
     def push_force(self, time, rng):
         force = np.where(np.asarray(time) < self.duration - 1e-12, self.forces, 0.0)

@@ -109,6 +109,10 @@ def test_the_falling_push_is_a_bound_the_walker_survives_just_below():
     forces = [forward - below, forward, -(backward - below), -backward]
     walking = step_map.still_walking(step_map.WALK_ID, rule, z, 300, forces=forces)
     assert walking.tolist() == [True, False, True, False]
+    with pytest.raises(ValueError, match="duration"):
+        step_map.SectionPushTask(duration=0.0)
+    with pytest.raises(ValueError, match="forces"):
+        step_map.SectionPushTask(forces=[1.0, math.nan])
 
 
 def test_the_report_writes_a_step_map_row_per_controller_and_the_summary_shows_it(tmp_path):
