@@ -64,6 +64,12 @@ def why(results: list[step_map.StepMapResult]) -> str:
 
     rho_4 = passive_fixed_point(math.radians(4.0)).spectral_radius
     recover, walk_noise = RecoverTask(), WalkTask().reset_noise_scale
+    found = [r for r in results if r.fixed is not None]
+    thesis = next((r for r in found if r.label == "rule:thesis"), None)
+    widest = max(found, key=lambda r: r.basin_fraction).label if found else None
+    walk_ppo = [r for r in found if r.label.startswith("ppo:CompassGaitWalk")]
+    walk_basin = np.mean([r.basin_fraction for r in walk_ppo]) if walk_ppo else math.nan
+    walk_back = np.mean([r.push[1] for r in walk_ppo]) if walk_ppo else math.nan
     lines = []
     for r in results:
         if r.fixed is None:
@@ -71,8 +77,9 @@ def why(results: list[step_map.StepMapResult]) -> str:
             continue
         rho, frac = r.moduli[0], 100 * r.basin_fraction
         strides = math.log(0.01) / math.log(rho) if 0 < rho < 1 else math.inf
-        pair = "a complex pair (the error alternates from stride to stride as it shrinks)" if np.any(
-            np.abs(r.fixed.eigenvalues.imag) > 1e-6 * rho) else "real"
+        leading = r.fixed.eigenvalues[np.argmax(np.abs(r.fixed.eigenvalues))]
+        pair = "a complex pair: the error turns from stride to stride as it shrinks" if abs(
+            leading.imag) > 1e-6 * rho else "real"
         head = (f"- **{r.label}**: |λ|max = {rho:.3f} ({pair}; a small error shrinks to 1 % in {strides:.1f} "
                 f"strides), basin {frac:.1f} % of the grid, falling push +{bound(r.push[0])} / −{bound(r.push[1])} "
                 "N. ")
@@ -90,19 +97,27 @@ def why(results: list[step_map.StepMapResult]) -> str:
                     f"the same angle whatever the start (the other two eigenvalues are {r.moduli[1]:.3f} and "
                     f"{r.moduli[2]:.3f}), and the stance ankle regulates the energy to a target, pushing while "
                     "short of it and damping while above: what is left of an error is the energy's, corrected "
-                    "within a stride or two. That feedback acts far from the gait too, hence the largest basin and "
-                    "push margins of the table; only a backward push that stops it short of vaulting fells it.")
+                    "within a stride or two. That feedback acts far from the gait too, hence "
+                    + ("the widest basin of the table" if widest == r.label else "a wide basin")
+                    + "; a backward push fells it once it stops the walker short of vaulting over its stance leg"
+                    + (" (a forward one does not, up to the scan's maximum)." if math.isinf(r.push[0]) else "."))
         elif "Recover" in r.label:
             body = (f"Trained under pushes of {recover.push_force_range[0]:g}–{recover.push_force_range[1]:g} N for "
-                    f"{recover.push_duration:g} s (the Recover task), here on the same level walker without them.")
+                    f"{recover.push_duration:g} s (the Recover task), here on the same level walker without them: "
+                    f"its basin is {r.basin_fraction / walk_basin:.2f} × and its backward falling push "
+                    f"{r.push[1] / walk_back:.2f} × the mean of the Walk-trained seeds'. The pushes of its training "
+                    "put it in the states far from the gait that a Walk agent never sees, and it learned to come "
+                    "back from them.")
         else:
-            body = (f"Its own short, slow gait (θ_st = {r.fixed.point[0]:.3f}) contracts fastest near the cycle, "
-                    f"but it was trained from starts within ±{walk_noise:g} of the thesis gait: away from the states "
-                    "it learned from, nothing holds it, and its basin and push margins are a fraction of the "
-                    "thesis rule's. Small eigenvalues are a local property; recovery from a push is a global one, "
-                    "which the basin and the falling push measure.")
+            body = (f"Its own short, slow gait (θ_st = {r.fixed.point[0]:.3f}) contracts near the cycle at "
+                    f"{rho / thesis.moduli[0]:.2f} × the thesis rule's rate, but it was trained from starts within "
+                    f"±{walk_noise:g} of the thesis gait: away from the states it learned from, nothing holds it; "
+                    f"its basin is {r.basin_fraction / thesis.basin_fraction:.2f} × the thesis rule's, its backward "
+                    f"falling push {r.push[1] / thesis.push[1]:.2f} ×. Small eigenvalues are a local property; "
+                    "recovery from a push is a global one, which the basin and the falling push measure."
+                    if thesis is not None else "")
         lines.append(head + body)
-    lines.append(f"The Recover task pushes with {recover.push_force_range[0]:g}–{recover.push_force_range[1]:g} N "
+    lines.append(f"\nThe Recover task pushes with {recover.push_force_range[0]:g}–{recover.push_force_range[1]:g} N "
                  f"for {recover.push_duration:g} s at random times: a controller that a smaller push at the heel "
                  "strike fells cannot pass it (docs/results: Recover).")
     return "\n".join(lines)
@@ -114,8 +129,8 @@ def step_maps(section: Section, out: Path, fast: bool) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    grid = 10 if fast else 30
-    settings = {"grid": grid, "control_steps": 250 if fast else 1000, "points": 8 if fast else 24, "rounds": 2}
+    grid = 10 if fast else 20
+    settings = {"grid": grid, "control_steps": 250 if fast else 600, "points": 8 if fast else 16, "rounds": 2}
     walk = gym.make(step_map.WALK_ID)
     results = [step_map.analyse(label, policy, **settings, **kwargs)
                for label, (policy, kwargs) in controllers(walk, fast).items()]
