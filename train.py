@@ -68,6 +68,9 @@ def main() -> None:
     parser.add_argument("--overwrite", action="store_true", help="replace the run already in --out")
     parser.add_argument("--checkpoint-freq", type=int, default=50_000, help="timesteps between checkpoints")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    parser.add_argument("--stop-at-plateau", type=json.loads, default=None, metavar="JSON",
+                        help='stop before --timesteps once evaluation success levels off, e.g. \'{"patience": 10, '
+                        '"min_timesteps": 200000}\' ({} for the defaults; agents/plateau.py states the criterion)')
     args = parser.parse_args()
     if args.env is None and not args.resume:
         demo()
@@ -77,7 +80,7 @@ def main() -> None:
     try:
         run = train(args.env or "", args.algo, args.timesteps, args.seed, args.env_kwargs, args.n_envs, args.out,
                     resume=args.resume, progress_bar=not args.no_progress, vec=args.vec,
-                    checkpoint_freq=args.checkpoint_freq, overwrite=args.overwrite)
+                    checkpoint_freq=args.checkpoint_freq, overwrite=args.overwrite, plateau=args.stop_at_plateau)
     except ValueError as error:  # bad arguments, a run folder in use, complete or corrupt, a full disk
         print(f"error: {error}", file=sys.stderr)
         raise SystemExit(2) from None

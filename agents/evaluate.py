@@ -29,6 +29,7 @@ import numpy as np
 
 import rule_baselines
 from agents import plots
+from agents.plateau import PlateauStop
 from agents.policies import PolicySpec, model_and_run, parse_policy
 from agents.runfolder import check_env_id
 from biped_envs.evaluation import EpisodeRecord, format_falls, run_episode, run_episodes, summarise
@@ -103,20 +104,13 @@ def time_to_reach(curve: dict, target: float) -> tuple[float, float]:
     return float(curve["timesteps"][reached[0]]), float(curve["seconds"][reached[0]])
 
 
-#: A learning curve has levelled off when its last ``PLATEAU_WINDOW`` evaluations' mean success is within
-#: ``PLATEAU_TOLERANCE`` of the mean of the ``PLATEAU_WINDOW`` before them (and success is logged at all).
-PLATEAU_WINDOW = 3
-PLATEAU_TOLERANCE = 0.05
-
-
 def has_plateaued(curve: dict) -> bool:
-    """Whether the evaluation success of ``curve`` (``learning_curve``) has stopped changing: the criterion of
-    ``PLATEAU_WINDOW`` and ``PLATEAU_TOLERANCE``. A run too short for two windows has not."""
+    """Whether the evaluation success of ``curve`` (``learning_curve``) has levelled off by the criterion that stops
+    training (``agents.plateau.PlateauStop``'s defaults, at any length of run); not if success was not logged."""
     success = np.asarray(curve["success"], dtype=float)
-    if len(success) < 2 * PLATEAU_WINDOW or not np.all(np.isfinite(success[-2 * PLATEAU_WINDOW:])):
+    if not len(success) or not np.all(np.isfinite(success)):
         return False
-    last, before = success[-PLATEAU_WINDOW:].mean(), success[-2 * PLATEAU_WINDOW:-PLATEAU_WINDOW].mean()
-    return bool(abs(last - before) <= PLATEAU_TOLERANCE + 1e-12)
+    return PlateauStop(min_timesteps=0).reached(curve["timesteps"], success)
 
 
 def success_vs_push(specs, env_id: str, forces, episodes: int, env_kwargs: dict) -> list[dict]:

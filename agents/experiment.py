@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import fnmatch
 import json
 import shutil
 import sys
@@ -73,8 +74,9 @@ def task_policies(sweep: Sweep, env_id: str, finished: set[str], kept: bool) -> 
     return rules + [f"{algo}:{','.join(runs)}" for (algo, _, _), runs in configs.items()]
 
 
-def build_report(sweep: Sweep, command: str, kept: bool = False) -> Path:
-    """Evaluate every task of the sweep with agents.evaluate into ``report.out``; write the summary there."""
+def build_report(sweep: Sweep, command: str, kept: bool = False, envs: str | None = None) -> Path:
+    """Evaluate every task of the sweep (or those whose env ID matches the glob ``envs``) with agents.evaluate into
+    ``report.out``; write the summary there (with the tasks evaluated before, too)."""
     report = sweep.report or {}
     check_keys(report, REPORT_KEYS, "report")
     learners = [(t.controller, t.env_id, t.seed) for t in sweep.trials if not t.is_rule]
@@ -90,7 +92,10 @@ def build_report(sweep: Sweep, command: str, kept: bool = False) -> Path:
     timings = json.loads(timing_file.read_text()) if timing_file.exists() else {}
     # The commands that made the results, in order; running one again supersedes its earlier run.
     timings["commands"] = [c for c in timings.get("commands", []) if c != command] + [command]
-    for env_id in sweep.env_ids:
+    chosen = [e for e in sweep.env_ids if envs is None or fnmatch.fnmatchcase(e, envs)]
+    if not chosen:
+        raise ValueError(f"envs: no env ID of {sweep.path} matches {envs!r}")
+    for env_id in chosen:
         env_kwargs = {json.dumps(t.env_kwargs, sort_keys=True) for t in sweep.trials if t.env_id == env_id}
         if len(env_kwargs) > 1:
             raise ValueError(f"report: the trials of {env_id} have different env_kwargs {sorted(env_kwargs)}; a "
@@ -141,16 +146,19 @@ def write_summary(out: Path, command: str, env_ids: list[str]) -> Path:
             wall = "–" if row["seconds"] in ("", "nan") else f"{float(row['seconds']):.0f}"
             total = training_seconds(Path(row["run_path"]))
             total = "–" if total is None else f"{total:.0f}"
+            levelled = {"True": "yes", "False": "no"}.get(row.get("plateaued", ""), "–")
             reach_lines.append(f"| {folder.name} | {Path(row['run_path']).name} | {float(row['target']):.2f} | "
-                               f"{steps} | {wall} | {float(row['budget_timesteps']):.0f} | {total} |")
+                               f"{steps} | {wall} | {float(row['budget_timesteps']):.0f} | {levelled} | {total} |")
     if reach_lines:
         lines += ["", "## How long PPO takes to reach the best rule's success rate", "",
                   "Timesteps and training wall time (on the machine that trained it, shared with the trials beside it) "
                   "at the first "
                   "periodic evaluation (10 episodes) whose success rate reached the best rule's; the budget is the "
-                  "run's length.", "",
-                  "| task | agent | rule success | timesteps | wall (s) | budget (timesteps) | run wall time (s) |",
-                  "| --- | --- | --- | --- | --- | --- | --- |"] + reach_lines
+                  "run's length; levelled off: its evaluation success has plateaued by the criterion of "
+                  "agents/plateau.py (which, when the sweep asks for it, also ends training).", "",
+                  "| task | agent | rule success | timesteps | wall (s) | budget (timesteps) | levelled off | "
+                  "run wall time (s) |",
+                  "| --- | --- | --- | --- | --- | --- | --- | --- |"] + reach_lines
     path = out / "README.md"
     path.write_text("\n".join(lines) + "\n")
     return path
@@ -161,13 +169,18 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("sweep", type=Path, nargs="?", default=Path("sweeps/results.yml"), help="the sweep file")
     parser.add_argument("--kept", action="store_true", help="evaluate the agents in the report's keep folder")
     parser.add_argument("--summarise-only", action="store_true", help="only rewrite the summary README.md")
+    parser.add_argument("--envs", default=None, metavar="GLOB", help="evaluate only these tasks, e.g. "
+                        "'biped_envs/CompassGait*' (the summary keeps the tasks evaluated before)")
     args = parser.parse_args(argv)
     sweep = load_sweep(args.sweep)
     command = " ".join(["python -m agents.experiment", *(sys.argv[1:] if argv is None else argv)])
     if args.summarise_only:
         print(f"wrote {write_summary(report_folder(sweep), command, sweep.env_ids)}")
         return
-    build_report(sweep, command, args.kept)
+    try:
+        build_report(sweep, command, args.kept, args.envs)
+    except ValueError as error:
+        parser.error(str(error))
 
 
 if __name__ == "__main__":

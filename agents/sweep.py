@@ -4,6 +4,7 @@
     python train.py sweep sweeps/results.yml --max-concurrent 1                # one trial at a time
     python train.py sweep sweeps/results.yml --backend ray                     # a single-node Ray started for it
     python train.py sweep sweeps/results.yml --backend ray --address auto      # the Ray cluster of this node
+    python train.py sweep sweeps/fair.yml --envs 'biped_envs/CompassGait*'     # only these envs' trials
 
 A sweep file (every key but ``envs`` and ``controllers`` optional; ``groups`` lists products that inherit the
 top-level keys, so that different envs get different rules or budgets):
@@ -15,7 +16,8 @@ top-level keys, so that different envs get different rules or budgets):
     budgets: [2048, 1.0e+5]          # timesteps of the learners
     grid: {learning_rate: [3.0e-4, 1.0e-4]}   # hyperparameters of the learners over agents/hyperparams/<algo>.yml
     env_kwargs: {}                   # passed to gym.make, in training and evaluation
-    train: {eval_freq: 20000, eval_episodes: 10, checkpoint_freq: 50000, n_envs: 8, vec: dummy}
+    train: {eval_freq: 20000, eval_episodes: 10, checkpoint_freq: 50000, n_envs: 8, vec: dummy,
+            plateau: {min_timesteps: 2.0e+5, patience: 10}}   # optional: stop a learner at its plateau
     episodes: 50                     # evaluation episodes of each trial, on env seeds first_seed ...
     first_seed: 10000
     report: {...}                    # optional: agents.experiment builds its report from the finished trials
@@ -25,14 +27,16 @@ trial per env (seeds, budgets and the grid concern learners). Each trial has a f
 learner's is train.py's run folder (config, checkpoints, ``tb/``...), so ``tensorboard --logdir <out>`` shows every
 trial; ``attempt.json`` names the process running it; ``result.json``, written atomically last, marks it finished.
 A trial that raises or whose process dies is reported and retried once, resuming from its latest checkpoint;
-running the sweep again skips the finished trials and resumes the others. ``<out>/results.csv`` has one row per
-finished or failed trial, rewritten atomically as each finishes.
+running the sweep again skips the finished trials and resumes the others. Rules run first, then the learners seed
+by seed, so that a sweep stopped part-way has every cell with its first seeds. ``<out>/results.csv`` has one row per
+finished or failed trial, rewritten atomically as each finishes; the report is built once every trial has finished.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import fnmatch
 import hashlib
 import itertools
 import json
@@ -52,10 +56,12 @@ from pathlib import Path
 
 import yaml
 
+from agents.plateau import PlateauStop
+
 SWEEP_KEYS = ("out", "envs", "controllers", "seeds", "budgets", "grid", "env_kwargs", "groups", "train", "episodes",
               "first_seed", "report")
 GROUP_KEYS = ("envs", "controllers", "seeds", "budgets", "grid", "env_kwargs")
-TRAIN_KEYS = ("n_envs", "vec", "eval_freq", "eval_episodes", "checkpoint_freq")  # of agents.train.train
+TRAIN_KEYS = ("n_envs", "vec", "eval_freq", "eval_episodes", "checkpoint_freq", "plateau")  # of agents.train.train
 COLUMNS = ("trial", "env", "controller", "seed", "budget", "hyperparams", "env_kwargs", "timesteps", "resumed_from",
            "episodes", "success", "return", "train_s", "wall_s", "status", "attempts", "error", "host", "run")
 RETRIES = 1  # a failed trial runs once more before the sweep reports it failed
@@ -208,6 +214,7 @@ def load_sweep(path: Path | str) -> Sweep:
         raise ValueError(f"groups: trials {repeated} appear more than once")
     train_kwargs = spec.get("train") or {}
     check_keys(train_kwargs, TRAIN_KEYS, "train")
+    PlateauStop.from_config(train_kwargs.get("plateau"))  # a bad criterion fails here, not in every trial
     report = _mapping(spec["report"], "report") if "report" in spec else None
     return Sweep(path=path, out=Path(spec.get("out", Path("runs/sweeps") / path.stem)).resolve(), trials=trials,
                  episodes=_count(spec.get("episodes", 50), "episodes", 1),
@@ -437,15 +444,22 @@ def _progress(sweep: Sweep, trial: Trial) -> str | None:
 
 
 def run_sweep(sweep: Sweep, backend: str = "local", address: str | None = None, max_concurrent: int | None = None,
-              poll: float = POLL_SECONDS, report: bool = True, log=print) -> list[dict]:
-    """Run the sweep's unfinished trials on ``backend``; returns the rows of ``results.csv``."""
+              poll: float = POLL_SECONDS, report: bool = True, log=print, envs: str | None = None) -> list[dict]:
+    """Run the sweep's unfinished trials on ``backend`` (only those whose env ID matches the glob ``envs``, if
+    given); returns the rows of ``results.csv``."""
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {list(BACKENDS)}, got {backend!r}")
     if max_concurrent is not None and max_concurrent < 1:
         raise ValueError(f"max_concurrent must be >= 1, got {max_concurrent}")
     finished = {t.id for t in sweep.trials if (sweep.folder(t) / "result.json").exists()}
-    pending = deque((t, 1, "") for t in sweep.trials if t.id not in finished)
-    log(f"{sweep.path}: {len(sweep.trials)} trials, {len(finished)} finished earlier, {len(pending)} to run; "
+    # Rules first, then the learners seed by seed: a sweep stopped part-way has every cell with its first seeds.
+    order = sorted((t for t in sweep.trials if envs is None or fnmatch.fnmatchcase(t.env_id, envs)),
+                   key=lambda t: (not t.is_rule, t.seed or 0))
+    if not order:
+        raise ValueError(f"envs: no trial of {sweep.path} has an env ID matching {envs!r}")
+    pending = deque((t, 1, "") for t in order if t.id not in finished)
+    log(f"{sweep.path}: {len(order)} trials, {len(finished & {t.id for t in order})} finished earlier, "
+        f"{len(pending)} to run; "
         f"folder {sweep.out}")
     write_table(sweep)
     runner = RayBackend(address, max_concurrent) if backend == "ray" else LocalBackend(max_concurrent)
@@ -487,7 +501,7 @@ def run_sweep(sweep: Sweep, backend: str = "local", address: str | None = None, 
     rows = read_results(sweep)
     failed = [r["trial"] for r in rows if r["status"] != "ok"]
     log(f"results: {sweep.out / 'results.csv'}" + (f"; failed (no report): {failed}" if failed else ""))
-    if report and sweep.report is not None and not failed:
+    if report and sweep.report is not None and not failed and len(rows) == len(sweep.trials):
         from agents.experiment import build_report
 
         build_report(sweep, f"python train.py sweep {sweep.path}")
@@ -503,12 +517,18 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--max-concurrent", type=int, default=None,
                         help="trials at a time (default: the cores, or the Ray cluster's CPUs)")
     parser.add_argument("--no-report", action="store_true", help="skip the sweep file's report")
+    parser.add_argument("--envs", default=None, metavar="GLOB",
+                        help="run only the trials whose env ID matches, e.g. 'biped_envs/CompassGait*'")
     args = parser.parse_args(argv)
     if args.max_concurrent is not None and args.max_concurrent < 1:
         parser.error("--max-concurrent must be >= 1")
     if args.address and args.backend != "ray":
         parser.error("--address needs --backend ray")
-    run_sweep(load_sweep(args.file), args.backend, args.address, args.max_concurrent, report=not args.no_report)
+    try:
+        run_sweep(load_sweep(args.file), args.backend, args.address, args.max_concurrent, report=not args.no_report,
+                  envs=args.envs)
+    except ValueError as error:
+        parser.error(str(error))
 
 
 if __name__ == "__main__":

@@ -45,6 +45,7 @@ from stable_baselines3.common.vec_env import (DummyVecEnv, SubprocVecEnv, VecEnv
 import biped_envs
 from agents import residual, runfolder, warm_start
 from agents.config import hyperparams_for, split
+from agents.plateau import PlateauStop
 from agents.runfolder import ALGOS, Progress, RunFolderError, say
 from agents.vec_env import SB3VecEnvAdapter
 
@@ -72,7 +73,7 @@ class RunCallback(EvalCallback):
     the best model atomically, plus the wall-clock log and the checkpoints, all carrying on from ``progress``."""
 
     def __init__(self, eval_env: VecEnv, out: Path, progress: Progress, eval_freq: int, eval_episodes: int,
-                 checkpoint_freq: int, model) -> None:
+                 checkpoint_freq: int, model, stop: PlateauStop | None = None) -> None:
         super().__init__(eval_env, n_eval_episodes=eval_episodes, eval_freq=eval_freq, deterministic=True,
                          verbose=0, warn=False)
         self.out = out
@@ -90,6 +91,7 @@ class RunCallback(EvalCallback):
         self._wallclock = Schedule(min(eval_freq, checkpoint_freq), progress.timesteps)
         self._started = time.time()
         self.model = model  # learn() sets it again; the step-0 checkpoint needs it before
+        self._stop = stop
 
     def _on_training_start(self) -> None:
         self._started = time.time()
@@ -118,12 +120,13 @@ class RunCallback(EvalCallback):
             self.checkpoint()
 
     def _on_step(self) -> bool:
-        if self._evaluations.due(self.num_timesteps):
+        evaluated = self._evaluations.due(self.num_timesteps)
+        if evaluated:
             self.evaluate()
         if self._wallclock.due(self.num_timesteps):
             self.wallclock.append([self.num_timesteps, round(self.seconds(), 3)])
             runfolder.write_wallclock(self.out / "wallclock.csv", self.wallclock)
-        return True
+        return not (evaluated and plateaued(self._stop, self.evaluations()))
 
     def evaluate(self) -> None:
         """EvalCallback's evaluation, logged the same way (``eval/`` in TensorBoard, ``evaluations.npz``)."""
@@ -149,6 +152,13 @@ class RunCallback(EvalCallback):
         if mean_reward > self.best_mean_reward:
             self.best_mean_reward = mean_reward
             runfolder.save_policy(self.model, self.out / "best_model.zip")
+
+
+def plateaued(stop: PlateauStop | None, evaluations: dict) -> bool:
+    """Whether a run with these logged evaluations stops before its budget (``agents.plateau``)."""
+    if stop is None or len(evaluations["successes"]) != len(evaluations["timesteps"]):
+        return False  # no stop asked for, or an env that logs no success
+    return stop.reached(evaluations["timesteps"], [np.mean(s) for s in evaluations["successes"]])
 
 
 def build_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict, monitor_dir: Path | None,
@@ -214,12 +224,13 @@ def train(env_id: str, algo: str = "ppo", timesteps: float | None = None, seed: 
           env_kwargs: dict | None = None, n_envs: int | None = None, out: Path | str | None = None,
           resume: bool = False, progress_bar: bool = False, eval_freq: int = 20_000, eval_episodes: int = 10,
           checkpoint_freq: int = 50_000, vec: str = "dummy", hyperparams: dict | None = None,
-          verbose: int = 0, overwrite: bool = False) -> Path:
+          verbose: int = 0, overwrite: bool = False, plateau: dict | None = None) -> Path:
     """Train ``algo`` on ``env_id``; returns the run folder (default ``runs/<env>_<algo>_seed<seed>`` under the
     current directory). A fresh run refuses a folder that holds a run unless ``overwrite``. With ``resume``
     continue the run in ``out`` from its newest checkpoint that loads up to its configured number of timesteps
     (or ``timesteps``, which then extends it); a finished run is completed (its final files written) or left as
-    it is. Raises RunFolderError (a ValueError) for a folder that cannot be used, with what to do about it."""
+    it is. ``plateau`` (``agents.plateau.PlateauStop``'s keys) stops the run before ``timesteps`` once its
+    evaluation success has levelled off; such a run is complete. Raises RunFolderError (a ValueError) for a folder that cannot be used, with what to do about it."""
     eval_freq, eval_episodes = _check_count("eval_freq", eval_freq), _check_count("eval_episodes", eval_episodes)
     checkpoint_freq = _check_count("checkpoint_freq", checkpoint_freq)
     if resume and overwrite:
@@ -245,6 +256,7 @@ def train(env_id: str, algo: str = "ppo", timesteps: float | None = None, seed: 
     total = _check_count("timesteps", float(timesteps if timesteps is not None else hyperparams["n_timesteps"]))
     if vec not in runfolder.VEC_MODES:
         raise ValueError(f"vec must be one of {list(runfolder.VEC_MODES)}, got {vec!r}")
+    stop = PlateauStop.from_config(plateau)
     try:  # bad env kwargs fail here, before the folder is touched
         gym.make(env_id, **env_kwargs).close()
     except TypeError as error:
@@ -256,6 +268,7 @@ def train(env_id: str, algo: str = "ppo", timesteps: float | None = None, seed: 
                              "replace it with --overwrite, or choose another --out")
     config = {"env_id": env_id, "algo": algo, "seed": seed, "env_kwargs": env_kwargs, "n_envs": n_envs,
               "timesteps": total, "vec": vec, "hyperparams": hyperparams,
+              "plateau": None if stop is None else stop.as_config(),
               "versions": {"biped_envs": biped_envs.__version__, "stable_baselines3": stable_baselines3.__version__,
                            "torch": str(torch.__version__), "gymnasium": gym.__version__,
                            "python": platform.python_version()}}
@@ -272,7 +285,7 @@ def train(env_id: str, algo: str = "ppo", timesteps: float | None = None, seed: 
             raise
         runfolder.atomic_write_text(out / "config.yml", yaml.safe_dump(config, sort_keys=False))
         _learn(out, venv, eval_env, model, Progress(), (eval_freq, eval_episodes, checkpoint_freq), total,
-               progress_bar, resume=False)
+               progress_bar, resume=False, stop=stop)
     return out
 
 
@@ -315,16 +328,17 @@ def _start_from_rule(out: Path, config: dict, model, venv) -> None:
 
 
 def _learn(out: Path, venv: VecEnv, eval_env: VecEnv, model, progress: Progress, schedule: tuple[int, int, int],
-           total: int, progress_bar: bool, resume: bool) -> None:
+           total: int, progress_bar: bool, resume: bool, stop: PlateauStop | None = None) -> None:
     """Learn from ``progress`` (a fresh ``Progress`` or a resumed checkpoint's) up to ``total`` steps, evaluating
     and checkpointing on ``schedule`` (eval_freq, eval_episodes, checkpoint_freq), then write the last checkpoint
     and the final model and close both envs (``resume``: ``progress`` is a checkpoint's, maybe step 0's, so no
-    step-0 checkpoint and no reset of the step count); a full disk stops it with the last good checkpoint named."""
-    callback = RunCallback(eval_env, out, progress, *schedule, model)
+    step-0 checkpoint and no reset of the step count); ``stop`` may end it earlier (``plateaued``); a full disk stops
+    it with the last good checkpoint named."""
+    callback = RunCallback(eval_env, out, progress, *schedule, model, stop)
     try:
         if not resume:
             callback.checkpoint()  # step 0: a run killed in its first rollout resumes from here
-        if total > model.num_timesteps:
+        if total > model.num_timesteps and not plateaued(stop, callback.evaluations()):
             model.learn(total - model.num_timesteps, callback=callback, progress_bar=progress_bar,
                         reset_num_timesteps=not resume, tb_log_name=model.__class__.__name__)
         if model.num_timesteps not in runfolder.checkpoint_steps(out / "checkpoints"):
@@ -353,11 +367,15 @@ def _resume(out: Path, timesteps, progress_bar: bool, eval_freq: int, eval_episo
     progress, stats, weights = runfolder.load_newest_checkpoint(out / "checkpoints", probe, normalize)
     probe.get_env().close()
     total = config["timesteps"] if timesteps is None else _check_count("timesteps", float(timesteps))
+    # A plateau stop ends the run unless this resume extends its budget (then it runs to the new one).
+    stop = None if total > config["timesteps"] else PlateauStop.from_config(config.get("plateau"))
     if total < progress.timesteps:
         raise RunFolderError(f"{out} already has {progress.timesteps} timesteps; timesteps={total} cannot shorten it")
-    if progress.timesteps >= total and _final_is_written(out, progress.timesteps, normalize,
-                                                         probe.observation_space.shape):
-        say(f"{out} is complete ({progress.timesteps} timesteps); pass more --timesteps to extend it")
+    stopped = plateaued(stop, progress.evaluations)
+    if (progress.timesteps >= total or stopped) and _final_is_written(out, progress.timesteps, normalize,
+                                                                      probe.observation_space.shape):
+        say(f"{out} is complete ({progress.timesteps} timesteps{', stopped at its plateau' if stopped else ''}); "
+            "pass more --timesteps to extend it")
         return out
     say(f"resuming {out} from checkpoints/step_{progress.timesteps} ({progress.timesteps} timesteps)")
     _cut_logs(out, progress)
@@ -367,5 +385,5 @@ def _resume(out: Path, timesteps, progress_bar: bool, eval_freq: int, eval_episo
     venv, eval_env, model = _build(out, config, stats, verbose, append_monitor=True)
     runfolder.load_weights(model, weights, out / "checkpoints" / f"step_{progress.timesteps}.zip")
     _learn(out, venv, eval_env, model, progress, (eval_freq, eval_episodes, checkpoint_freq), total, progress_bar,
-           resume=True)
+           resume=True, stop=stop)
     return out

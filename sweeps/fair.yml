@@ -1,12 +1,15 @@
 # The fair rules-vs-learning comparison of issue 14: every walker and task at -v1 (rewards that pay walking, not
 # standing), the rules against plain PPO, residual PPO (the rule plus a learned
-# correction) and PPO warm-started by cloning the rule, with 5 training seeds each. Budgets are the most each
-# learner may take; the report states, per run, whether its evaluation curve has levelled off (agents/evaluate.py).
-# Sized for a cluster: about 200 learner trials of 1-2 M steps (`--backend ray --address ...`, README); resumable.
+# correction) and PPO warm-started by cloning the rule, with 5 training seeds each.
+# Budgets are caps: a learner stops once its evaluation success has levelled off (agents/plateau.py: no gain of
+# more than 0.05 in the 3-evaluation mean over 10 evaluations, after at least 5e5 steps; or perfect success).
+# Sized for a cluster: about 220 learner trials of 0.5-2 M steps (`--backend ray --address ...`, README); resumable,
+# and `--envs GLOB` runs one walker's trials at a time on a small machine.
 out: runs/sweeps/fair
 seeds: [0, 1, 2, 3, 4]
 episodes: 50
 first_seed: 10000
+train: {eval_freq: 20000, eval_episodes: 10, checkpoint_freq: 100000, plateau: {min_timesteps: 5.0e+5, patience: 10}}
 groups:
   - {envs: [biped_envs/CompassGaitPassive-v1], controllers: [rule:passive, rule:thesis, ppo], budgets: [5.0e+5]}
   - {envs: [biped_envs/CompassWalkerPassive-v1], controllers: [rule:passive, rule:thesis, ppo], budgets: [5.0e+5]}
