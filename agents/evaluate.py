@@ -282,8 +282,8 @@ def write_markdown(path: Path, env_id, env_kwargs, episodes, first_seed, summary
     if reach_rows:
         lines += ["", "## Time for PPO to reach the best rule's success rate", "",
                   "From EvalCallback's periodic evaluations during training (their own seeds and episode count). "
-                  f"Plateaued: the mean success of the last {PLATEAU_WINDOW} evaluations is within "
-                  f"{PLATEAU_TOLERANCE} of the {PLATEAU_WINDOW} before them.",
+                  "Plateaued: by the criterion that ends training at a plateau (agents/plateau.py): the mean "
+                  "success of 3 evaluations gained no more than 0.05 over the last 10, or is perfect.",
                   "", "| run | target | timesteps | wall time (s) | budget (timesteps) | plateaued |",
                   "| --- | --- | --- | --- | --- | --- |"]
         for row in reach_rows:

@@ -123,13 +123,15 @@ def _curve(success):
             "seconds": np.full(len(success), np.nan)}
 
 
-def test_a_learning_curve_has_plateaued_when_its_last_window_matches_the_one_before():
+def test_a_learning_curve_has_plateaued_by_the_training_stop_criterion():
     from agents.evaluate import has_plateaued
 
-    assert has_plateaued(_curve([0.0, 0.2, 0.9, 0.9, 1.0, 0.9, 0.9, 1.0]))  # windows 0.933 and 0.933
-    assert has_plateaued(_curve([0.0, 0.0, 0.0, 0.0, 0.0, 0.0]))  # flat at zero is a plateau too
-    assert not has_plateaued(_curve([0.0, 0.1, 0.2, 0.3, 0.4, 0.5]))  # 0.4 against 0.1: still rising
-    assert not has_plateaued(_curve([0.5, 0.5, 0.5, 0.6, 0.6, 0.6]))  # 0.6 against 0.5: beyond 0.05
-    assert has_plateaued(_curve([0.5, 0.5, 0.5, 0.55, 0.55, 0.55]))  # exactly 0.05 apart: within
-    assert not has_plateaued(_curve([1.0, 1.0, 1.0, 1.0, 1.0]))  # too short for two windows
-    assert not has_plateaued(_curve([np.nan] * 6))  # no success logged
+    # 3-evaluation means: 0.3 at the 3rd evaluation, then 0.3 ... 0.333 for 10 more: no gain beyond 0.05.
+    assert has_plateaued(_curve([0.3] * 4 + [0.35, 0.3, 0.3, 0.35] + [0.3] * 5))
+    assert not has_plateaued(_curve([0.3] * 4 + [0.35, 0.3, 0.3, 0.5] + [0.3] * 5))  # a mean of 0.367
+    assert has_plateaued(_curve([0.0] * 13))  # flat at zero for 11 means is a plateau too
+    assert not has_plateaued(_curve([0.0] * 12))  # 10 means: nothing before the patience of 10 to compare
+    assert not has_plateaued(_curve([0.0] * 12 + [0.2]))  # the last mean 0.067 beats 0.0 by more than 0.05
+    assert has_plateaued(_curve([0.0] * 12 + [0.15]))  # 0.05 exactly: within
+    assert has_plateaued(_curve([0.0, 1.0, 1.0, 1.0]))  # perfect success: nothing left to gain
+    assert not has_plateaued(_curve([np.nan] * 13))  # no success logged
