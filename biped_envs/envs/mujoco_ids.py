@@ -11,6 +11,8 @@ from __future__ import annotations
 from gymnasium.envs.registration import register, registry
 
 ENTRY_POINT = "biped_envs.envs.mujoco_walker:MujocoWalkerEnv"
+#: ``gym.make_vec(env_id, num_envs=n)`` builds the batched env: the n walkers stepped in one call.
+VECTOR_ENTRY_POINT = "biped_envs.mujoco_vector:MujocoWalkerVectorEnv"
 
 #: Env version → the kwargs its registrations add to every ID's (the analytic IDs' too, biped_envs.registration).
 #: v1: the tasks' ``reward_version`` 1, rewards that pay walking and not standing (biped_envs.tasks).
@@ -59,4 +61,5 @@ def register_versions(env_id: str, entry_point: str, kwargs: dict, max_episode_s
 def register_mujoco_envs() -> None:
     """Register every ID of ``MUJOCO_ENVS`` with Gymnasium, in every version."""
     for env_id, spec in MUJOCO_ENVS.items():
-        register_versions(env_id, ENTRY_POINT, spec["kwargs"], spec["max_episode_steps"])
+        register_versions(env_id, ENTRY_POINT, spec["kwargs"], spec["max_episode_steps"],
+                          vector_entry_point=VECTOR_ENTRY_POINT)
