@@ -66,6 +66,7 @@ IMPACT_GRACE_TIME = 0.02
 HIP_GROUND_CLEARANCE = 1e-3
 #: Standing at rest (for the tasks' "still walking"): both feet flat on the ground, the hip slower than this (m/s).
 AT_REST_SPEED = 0.01
+_FLOAT_DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
 
 
 class MujocoWalkerEnv(MujocoEnv):
@@ -291,6 +292,7 @@ class MujocoWalkerEnv(MujocoEnv):
         self._zmp_grace_steps = max(1, math.ceil(ZMP_GRACE_TIME / self._control_dt - 1e-9))
         self._impact_grace_steps = max(1, math.ceil(IMPACT_GRACE_TIME / self._control_dt - 1e-9))
         self._torque_limit_list = self._torque_limits.tolist()
+        self._action_shape = self.action_space.shape
         # A divergence (``_diverged``): hinge rates (rad/s) and root speeds (m/s) MuJoCo's timestep resolves.
         self._max_rate = rate_limit(self._timestep)
         self._max_speed = self._max_rate * self.walker_params.leg_length
@@ -324,6 +326,7 @@ class MujocoWalkerEnv(MujocoEnv):
         self._zmp_outside_steps = 0
         self._steps_since_heel_strike = self._impact_grace_steps
         self._post_impact = np.zeros(4)
+        self._read_state()
         self._read_contacts()
         # The start counts as a landing: a trailing foot that starts on the ground while moving is lifting off.
         self._on_ground = (False, False)
@@ -360,7 +363,7 @@ class MujocoWalkerEnv(MujocoEnv):
         return self._info({})
 
     def step(self, action):
-        clipped = checked_action(action, self.action_space.shape).tolist()
+        clipped = self._clipped_action(action)
         torques = [a * limit for a, limit in zip(clipped, self._torque_limit_list)]
         w, dt = self.walker, self._control_dt
         if w.has_torso:
@@ -373,6 +376,7 @@ class MujocoWalkerEnv(MujocoEnv):
         x_before = self._hip_x()
         was_on_ground = self._on_ground
         w.step()
+        self._read_state()
         if self._diverged():
             return self._diverged_step(np.array(clipped), dt)
         self._time += dt
@@ -400,12 +404,25 @@ class MujocoWalkerEnv(MujocoEnv):
         self._last = observation.copy(), info
         return observation, reward, fallen, False, info
 
+    def _clipped_action(self, action) -> list[float]:
+        """``checked_action(action, shape)`` as a list of floats: the same numbers, and for the usual action (a
+        finite float array of the action's shape) without the arrays its checks make."""
+        if type(action) is np.ndarray and action.dtype in _FLOAT_DTYPES and action.shape == self._action_shape:
+            values = action.tolist()
+            if math.isfinite(sum(values)):
+                return [-1.0 if a < -1.0 else 1.0 if a > 1.0 else a for a in values]
+        return checked_action(action, self._action_shape).tolist()
+
+    def _read_state(self) -> None:
+        """The MuJoCo state as plain lists, read once per step: what the step reads of it is scalar."""
+        self._q, self._v = self._qpos.tolist(), self._qvel.tolist()
+
     def _diverged(self) -> bool:
         """The step left the states MuJoCo's timestep resolves: a position or rate is not finite, a hinge turns
         faster than ``arguments.rate_limit`` of the timestep (the root faster than that many leg lengths a
         second), or MuJoCo's solver reported a bad acceleration."""
-        v = self._qvel.tolist()
-        if not math.isfinite(sum(self._qpos.tolist()) + sum(v)) or self._bad_acceleration.number:
+        v = self._v
+        if not math.isfinite(sum(self._q) + sum(v)) or self._bad_acceleration.number:
             return True
         return max(abs(v[0]), abs(v[1])) > self._max_speed or max(map(abs, v[2:])) > self._max_rate
 
@@ -443,12 +460,11 @@ class MujocoWalkerEnv(MujocoEnv):
         # set_rest_pose puts the stance foot at x = 0: the offset keeps the walker where it stopped.
         self._x_offset += w.ankle_x()[stance]
         w.set_rest_pose(0.5 * (theta_sw - theta_st), w.stance_leg)
+        self._read_state()
 
     def _read_contacts(self) -> None:
         """Contacts and phase after a step, shared by the observation, the falls and ``info``."""
         w = self.walker
-        # The state as plain lists, read once: what the observation and the falls read of it is scalar.
-        self._q, self._v = self._qpos.tolist(), self._qvel.tolist()
         self._stance = 0 if w.stance_leg == "a" else 1
         self._contacts = w.foot_contacts()  # (stance, trailing)
         stance, trailing = self._contacts
@@ -522,7 +538,7 @@ class MujocoWalkerEnv(MujocoEnv):
         return ""
 
     def _at_rest(self) -> bool:
-        vx, vz = self._qvel[0], self._qvel[1]
+        vx, vz = self._v[0], self._v[1]
         return self._double and not self._heel_raised and vx * vx + vz * vz < AT_REST_SPEED ** 2
 
     def episode_summary(self) -> EpisodeSummary:
@@ -541,7 +557,7 @@ class MujocoWalkerEnv(MujocoEnv):
         summary = self.episode_summary()
         info = {
             "x_position": self._hip_x(),
-            "x_velocity": float(self._qvel[0]),
+            "x_velocity": self._v[0],
             "distance": summary.distance,
             "steps_taken": self._steps_taken,
             "heel_strike": self._heel_struck,

@@ -195,7 +195,8 @@ class MujocoWalker:
         # bindings costs about a microsecond.
         d = self.data
         self._qpos, self._qvel, self._ctrl, self._xfrc_applied = d.qpos, d.qvel, d.ctrl, d.xfrc_applied
-        self._qfrc_bias = d.qfrc_bias
+        self._qfrc_bias, self._actuator_force = d.qfrc_bias, d.actuator_force
+        self._xpos, self._geom_xpos, self._cvel, self._subtree_com = d.xpos, d.geom_xpos, d.cvel, d.subtree_com
         #: How far (s) the levelling servo's target leads the shank's pitch (see _write_controls).
         self._servo_lead = 2.0 / SWING_FOOT_SERVO_FREQUENCY + 0.5 * self.dt
         self._camera = m.camera("track").id
@@ -281,7 +282,7 @@ class MujocoWalker:
 
     def _leg_angles(self) -> tuple[list[float], list[float]]:
         """Angles and rates of legs a and b: the pitch of each foot-to-hip line."""
-        q, v = self.data.qpos.tolist(), self.data.qvel.tolist()
+        q, v = self._qpos.tolist(), self._qvel.tolist()
         thigh = [q[self._rooty_q], q[self._rooty_q] + q[self._hip_q]]
         dthigh = [v[self._rooty_v], v[self._rooty_v] + v[self._hip_v]]
         if not self.has_knees:
@@ -326,9 +327,9 @@ class MujocoWalker:
     def ankle_x(self) -> tuple[float, float]:
         """Along-ground position (m) of the ankles (the compass twin: the point feet) of legs a and b."""
         if self.has_feet:
-            xpos = self.data.xpos
+            xpos = self._xpos
             return float(xpos[self._ankle_body[0], 0]), float(xpos[self._ankle_body[1], 0])
-        xpos = self.data.geom_xpos
+        xpos = self._geom_xpos
         return float(xpos[self._foot_geoms[0][0], 0]), float(xpos[self._foot_geoms[1][0], 0])
 
     # --------------------------------------------------------------------------------------------- actions
@@ -408,19 +409,18 @@ class MujocoWalker:
     # ------------------------------------------------------------------------------------------------ step
     def step(self) -> None:
         """Advance one control period with the held torques; update contacts, stance leg, heel strike, ZMP."""
-        d = self.data
         self._write_controls()
         q_before = self._qpos.tolist()
         legs_before = None if self.has_feet else self._leg_angles()[0]
         self._advance()
-        q_after, forces = self._qpos.tolist(), d.actuator_force.tolist()
+        q_after, forces = self._qpos.tolist(), self._actuator_force.tolist()
         work = 0.0
         for force, gear, q in zip(forces, self._act_gear, self._act_q):
             work += max(0.0, force * gear * (q_after[q] - q_before[q]))
         if legs_before is not None:
             legs_after = self._leg_angles()[0]
             for side in range(2):
-                couple = d.xfrc_applied[self._leg_body[side], 4]
+                couple = self._xfrc_applied[self._leg_body[side], 4]
                 work += max(0.0, couple * (legs_after[side] - legs_before[side]))
         self.step_positive_work = float(work)
         self._update_contacts()
@@ -462,7 +462,7 @@ class MujocoWalker:
         if self.ignore_scuffing:
             ahead = ankle_x[sw] > ankle_x[st]
             # A walker rolling back lands on the foot behind (the analytic model's back landing): no scuffing then.
-            hip_x, hip_vx = float(self.data.qpos[0]), float(self.data.qvel[0])
+            hip_x, hip_vx = float(self._qpos[0]), float(self._qvel[0])
             rolling_back = hip_vx < 0.0 and hip_x < ankle_x[st]
             if self._contact_enabled[sw] and not on_ground[sw] and not ahead and not rolling_back:
                 self._enable_contact(sw, False)
@@ -478,7 +478,7 @@ class MujocoWalker:
         self._contact_enabled[side] = enabled
 
     def _lowest_foot_point(self, side: int) -> float:
-        xpos = self.data.geom_xpos
+        xpos = self._geom_xpos
         return min(float(xpos[g, 2]) for g in self._foot_geoms[side]) - CONTACT_RADIUS
 
     def swing_foot_collides(self) -> bool:
@@ -533,7 +533,7 @@ class MujocoWalker:
                 high[side] = x
             if velocity[side] is None:
                 body = self._foot_body[side]
-                velocity[side] = (d.cvel[body].tolist(), float(d.subtree_com[self._foot_root[side], 2]))
+                velocity[side] = (self._cvel[body].tolist(), float(self._subtree_com[self._foot_root[side], 2]))
             (_, omega_y, _, vx, _, _), centre_z = velocity[side]
             speed = abs(vx + omega_y * (z - centre_z))
             if speed > slip[side]:
@@ -559,7 +559,7 @@ class MujocoWalker:
         loaded = (a, b) if a.in_contact and b.in_contact else ((a,) if a.in_contact else (b,))
         moment = sum(c.normal_force * c.cop_x for c in loaded)
         if not self.has_feet:
-            couples = self.data.xfrc_applied
+            couples = self._xfrc_applied
             moment -= float(couples[self._leg_body[0], 4] + couples[self._leg_body[1], 4])
         zmp_x = moment / total
         low, high = min(c.support[0] for c in loaded), max(c.support[1] for c in loaded)
