@@ -1,7 +1,8 @@
-"""Throughput of the analytic walkers, single and batched, against Walker2d-v5 and the MuJoCo walkers, and PPO wall
-time to the rule controller's success on CompassGaitWalk with the batched env against ``SubprocVecEnv``.
+"""Throughput of the analytic walkers, single and batched, against Walker2d-v5 and the MuJoCo walkers, PPO wall
+time to the rule controller's success on CompassGaitWalk with the batched env against ``SubprocVecEnv``, and the
+MuJoCo walkers' section of ``bench.mujoco`` (single env against Walker2d-v5, PPO training through the batched env).
 
-    python -m bench                 # everything (about 5 minutes), writes docs/benchmarks.md
+    python -m bench                 # everything (about 8 minutes), writes docs/benchmarks.md
     python -m bench --quick         # throughput only
     python -m bench --out PATH      # write the report elsewhere
 
@@ -37,6 +38,7 @@ import numpy as np
 import torch
 
 import biped_envs
+from bench import mujoco as bench_mujoco
 from biped_envs.vector import CompassGaitVectorEnv
 
 WALK = "biped_envs/CompassGaitWalk-v0"
@@ -47,6 +49,7 @@ MUJOCO_IDS = ["biped_envs/CompassWalkerWalk-v0", "biped_envs/FootedWalkerWalk-v0
 NUM_ENVS = [1, 64, 1024, 4096, 16384]
 ACTION_SCALE = 0.3  # of full torque, for the compass gait (module docstring)
 TARGET_NUM_ENVS = 4096
+MUJOCO_ENV_STEPS, MUJOCO_PPO_STEPS = 3000, 8192  # per run of bench.mujoco's section
 
 
 # --- throughput -------------------------------------------------------------------------------------------------
@@ -363,8 +366,12 @@ def main() -> None:
         isinstance(gym.make_vec(WALK, num_envs=2).unwrapped, CompassGaitVectorEnv)
     rates = throughput(args.window, args.repeats, load)
     results, target_note = (None, "") if args.quick else ppo_comparison(list(range(args.seeds)), load)
+    mujoco_section = "" if args.quick else "\n" + bench_mujoco.section(
+        *bench_mujoco.measure(MUJOCO_ENV_STEPS, MUJOCO_PPO_STEPS, args.repeats), command.strip(), MUJOCO_ENV_STEPS,
+        MUJOCO_PPO_STEPS)
     load.append(os.getloadavg()[0])
     text = report(rates, results, target_note, info, load, command.strip(), started, time.perf_counter() - t0)
+    text += mujoco_section
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(text + kept_sections(args.out))
     print(text)

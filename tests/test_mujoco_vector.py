@@ -11,11 +11,9 @@ import torch
 from gymnasium.utils.env_checker import data_equivalence
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 from stable_baselines3 import PPO
-from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
 
 import biped_envs  # noqa: F401  (registers the envs)
-from agents.vec_env import SB3VecEnvAdapter
+from agents.train import build_vec_env
 from biped_envs.envs.mujoco_ids import MUJOCO_ENVS, versioned_id
 from biped_envs.mujoco_vector import MujocoWalkerVectorEnv
 
@@ -72,7 +70,7 @@ def test_every_mujoco_id_in_every_version_makes_the_batch_with_its_time_limit():
 
 def test_the_batch_keeps_gymnasiums_vector_contract():
     envs = gym.make_vec("biped_envs/FootedWalkerWalk-v1", num_envs=2, max_episode_steps=5)
-    obs, _ = envs.reset(seed=0)
+    envs.reset(seed=0)
     envs.action_space.seed(0)
     kept = []
     for _ in range(8):
@@ -118,20 +116,17 @@ def _trained_parameters(venv) -> list[torch.Tensor]:
     model = PPO("MlpPolicy", venv, seed=0, n_steps=32, batch_size=32, n_epochs=2, device="cpu",
                 policy_kwargs={"net_arch": [16]})
     model.learn(3 * 32 * venv.num_envs)
-    returns = [(info["r"], info["l"]) for info in model.ep_info_buffer]
-    return [p.detach().clone() for p in model.policy.parameters()], returns
+    episodes = [(info["r"], info["l"]) for info in model.ep_info_buffer]
+    return [p.detach().clone() for p in model.policy.parameters()], episodes
 
 
-def test_ppo_through_the_batch_learns_what_it_learns_through_dummy_vec_env():
+def test_ppo_through_the_batch_learns_what_it_learns_through_dummy_vec_env(tmp_path):
+    """agents.train's two training envs, vec="batched" and vec="dummy": the same episodes, the same weights."""
     env_id, n_envs, kwargs = "biped_envs/FootedWalkerStart-v1", 2, {"max_episode_steps": 40}
     torch.set_num_threads(1)
-    batched = SB3VecEnvAdapter(gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point",
-                                            **kwargs))
-    batched.seed(0)
-    dummy = make_vec_env(env_id, n_envs=n_envs, seed=0, vec_env_cls=DummyVecEnv, env_kwargs=kwargs)
-    ours, our_returns = _trained_parameters(VecMonitor(batched))
-    theirs, their_returns = _trained_parameters(dummy)
+    ours, our_episodes = _trained_parameters(build_vec_env(env_id, n_envs, 0, kwargs, tmp_path / "b", "batched"))
+    theirs, their_episodes = _trained_parameters(build_vec_env(env_id, n_envs, 0, kwargs, tmp_path / "d", "dummy"))
+    assert len(our_episodes) >= 3 and [n for _, n in our_episodes] == [n for _, n in their_episodes]
     # Monitor rounds a return to 6 decimals, VecMonitor keeps it in float32.
-    assert len(our_returns) >= 3 and [l for _, l in our_returns] == [l for _, l in their_returns]
-    assert np.allclose([r for r, _ in our_returns], [r for r, _ in their_returns], rtol=0, atol=1e-6)
-    assert all(torch.equal(a, b) for a, b in zip(ours, theirs))
+    assert np.allclose([r for r, _ in our_episodes], [r for r, _ in their_episodes], rtol=0, atol=1e-6)
+    assert all(torch.equal(a, b) for a, b in zip(ours, theirs, strict=True))
