@@ -4,8 +4,9 @@ SB3 does not take Gymnasium vector envs: its ``VecEnv`` returns ``(obs, rewards,
 list of one dict per env, the terminal observation of an env that just ended in ``info["terminal_observation"]`` (its
 returned observation is already the next episode's first) and ``info["TimeLimit.truncated"]`` for time-outs. That is
 Gymnasium's same-step autoreset with the infos transposed, so ``SB3VecEnvAdapter`` takes a vector env whose
-``metadata["autoreset_mode"]`` is ``AutoresetMode.SAME_STEP`` (``biped_envs.vector.CompassGaitVectorEnv``) and only
-renames and transposes.
+``metadata["autoreset_mode"]`` is ``AutoresetMode.SAME_STEP`` (the batched walkers of ``gym.make_vec``:
+``biped_envs.vector.CompassGaitVectorEnv``, ``biped_envs.mujoco_vector.MujocoWalkerVectorEnv``) and only renames and
+transposes.
 
 Per step only the envs that ended get a full info dict (their terminal info, with ``terminal_observation``,
 ``TimeLimit.truncated`` and Monitor's ``episode`` = ``{"r": return, "l": length, "t": seconds}``, so
@@ -90,16 +91,26 @@ class SB3VecEnvAdapter(VecEnv):
     def close(self) -> None:
         self.env.close()
 
-    # --- the VecEnv attribute interface: the batch is one object, so every index sees the same one ------------
+    # --- the VecEnv attribute interface: each env's own where the vector env holds single envs (``envs``, as
+    # SyncVectorEnv and MujocoWalkerVectorEnv do); else the batch is one object, so every index sees the same one ---
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        if hasattr(self.env, "envs"):
+            return [getattr(self.env.envs[i], attr_name) for i in self._get_indices(indices)]
         return [getattr(self.env, attr_name)] * len(list(self._get_indices(indices)))
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        if hasattr(self.env, "envs"):
+            for i in self._get_indices(indices):
+                setattr(self.env.envs[i], attr_name, value)
+            return
         if len(list(self._get_indices(indices))) != self.num_envs:
             raise ValueError("the envs of a batched env share their attributes: set_attr applies to all of them")
         setattr(self.env, attr_name, value)
 
     def env_method(self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs) -> list[Any]:
+        if hasattr(self.env, "envs"):
+            return [getattr(self.env.envs[i], method_name)(*method_args, **method_kwargs)
+                    for i in self._get_indices(indices)]
         result = getattr(self.env, method_name)(*method_args, **method_kwargs)
         return [result] * len(list(self._get_indices(indices)))
 

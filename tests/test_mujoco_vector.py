@@ -14,6 +14,7 @@ from stable_baselines3 import PPO
 
 import biped_envs  # noqa: F401  (registers the envs)
 from agents.train import build_vec_env
+from agents.vec_env import SB3VecEnvAdapter
 from biped_envs.envs.mujoco_ids import MUJOCO_ENVS, versioned_id
 from biped_envs.mujoco_vector import MujocoWalkerVectorEnv
 
@@ -130,3 +131,13 @@ def test_ppo_through_the_batch_learns_what_it_learns_through_dummy_vec_env(tmp_p
     # Monitor rounds a return to 6 decimals, VecMonitor keeps it in float32.
     assert np.allclose([r for r, _ in our_episodes], [r for r, _ in their_episodes], rtol=0, atol=1e-6)
     assert all(torch.equal(a, b) for a, b in zip(ours, theirs, strict=True))
+
+
+def test_the_sb3_adapter_reaches_each_mujoco_env_of_the_batch():
+    venv = SB3VecEnvAdapter(gym.make_vec("biped_envs/FootedWalkerWalk-v1", num_envs=3, friction=0.6))
+    venv.reset()
+    assert venv.get_attr("walker_kind") == ["footed"] * 3
+    venv.set_attr("marker", 5, indices=[1])
+    assert [getattr(env, "marker", None) for env in venv.env.envs] == [None, 5, None]
+    summaries = venv.env_method("episode_summary", indices=[0, 2])
+    assert len(summaries) == 2 and all(summary.steps_taken == 0 for summary in summaries)
