@@ -154,6 +154,15 @@ def section(env_rates: dict[str, float], ppo_rates: dict[str, float], command: s
         "| --- | ---: | ---: |",
     ]
     lines += [f"| {labels[path]} | {rate:,.0f} | {rate / dummy:.2f}× |" for path, rate in ppo_rates.items()]
+    learner, env_old = 1.0 / ppo_rates["null"], 1.0 / dummy - 1.0 / ppo_rates["null"]
+    env_new = 1.0 / ppo_rates["batched"] - 1.0 / ppo_rates["null"]
+    lines += [
+        "",
+        f"Per env-step, the learner itself (policy forward passes, rollout buffer, VecNormalize, the 10 epochs of "
+        f"updates) takes {learner * 1e6:.0f} µs and the envs {env_old * 1e6:.0f} µs on the old path, "
+        f"{env_new * 1e6:.0f} µs batched: no env, however fast, can train more than "
+        f"{ppo_rates['null'] / dummy:.2f}× faster than the old path with these hyperparameters on one torch thread.",
+    ]
     return "\n".join(lines) + "\n"
 
 
