@@ -40,7 +40,8 @@ class MujocoWalkerVectorEnv(VectorEnv):
 
     ## Seeding
     ``reset(seed=s)`` seeds env ``i`` with ``s + i``, a list env by env, ``None`` keeps each env's generator, as
-    ``SyncVectorEnv`` does. ``options`` go to every env (``init_state``); ``reset_mask`` resets only those envs.
+    ``SyncVectorEnv`` does. ``options`` go to every env; ``init_state`` may also be ``(num_envs, 4)``, one start per
+    env (basin-of-attraction maps, as ``CompassGaitVectorEnv``); ``reset_mask`` resets only those envs.
 
     ## Infos
     A dict of arrays over the envs with a boolean ``_key`` mask per key, as Gymnasium's ``SyncVectorEnv`` builds it.
@@ -96,9 +97,11 @@ class MujocoWalkerVectorEnv(VectorEnv):
                 raise ValueError(f"seed as a list must have num_envs={n} entries, got {len(seeds)}")
         options = dict(options or {})
         envs = self._envs_to_reset(options.pop("reset_mask", None))
+        init_states = self._init_states(options.get("init_state"))
         infos: dict[str, Any] = {}
         for i in envs:
-            self._observations[i], info = self.envs[i].reset(seed=seeds[i], options=options)
+            env_options = options if init_states is None else {**options, "init_state": init_states[i]}
+            self._observations[i], info = self.envs[i].reset(seed=seeds[i], options=env_options)
             self._elapsed_steps[i] = 0
             self._to_reset[i] = False
             infos = self._add_info(infos, info, i)
@@ -177,6 +180,17 @@ class MujocoWalkerVectorEnv(VectorEnv):
                 merged[key] = array
             merged["_" + key] = np.ones(n, dtype=bool)
         return merged
+
+    def _init_states(self, init_state) -> np.ndarray | None:
+        """``options["init_state"]`` as one row per env where it is ``(num_envs, 4)``; None where it is one state
+        for every env (or absent), which the single envs validate."""
+        if init_state is None or np.ndim(init_state) != 2:
+            return None
+        states = np.asarray(init_state)
+        if states.shape != (self.num_envs, 4):
+            raise ValueError(f"options['init_state'] must be one gait state (4,) or one per env ({self.num_envs}, 4), "
+                             f"got shape {states.shape}")
+        return states
 
     def _envs_to_reset(self, reset_mask) -> list[int]:
         if reset_mask is None:

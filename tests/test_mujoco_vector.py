@@ -113,6 +113,19 @@ def test_bad_arguments_raise_a_value_error_naming_them():
         envs.reset(options={"reset_mask": np.zeros(2, dtype=bool)})
 
 
+def test_init_state_of_one_row_per_env_starts_each_env_at_its_row():
+    states = np.array([[0.2, -0.2, -1.0, -0.8], [0.15, -0.15, -0.9, -0.6]])
+    envs = gym.make_vec("biped_envs/FootedWalkerWalk-v1", num_envs=2)
+    obs, infos = envs.reset(seed=0, options={"init_state": states})
+    for i, state in enumerate(states):
+        single_obs, single_info = gym.make("biped_envs/FootedWalkerWalk-v1").reset(seed=i,
+                                                                                   options={"init_state": state})
+        assert np.array_equal(obs[i], single_obs)
+        assert np.array_equal(infos["post_impact_state"][i], single_info["post_impact_state"])
+    with pytest.raises(ValueError, match=r"one per env \(2, 4\)"):
+        envs.reset(options={"init_state": states[:1]})
+
+
 def _trained_parameters(venv) -> list[torch.Tensor]:
     model = PPO("MlpPolicy", venv, seed=0, n_steps=32, batch_size=32, n_epochs=2, device="cpu",
                 policy_kwargs={"net_arch": [16]})
