@@ -167,9 +167,9 @@ def build_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict, monitor
     CSVs already in ``monitor_dir`` (a resume cuts them back to its checkpoint first); ``wrapper``: ``env ->
     wrapped env`` applied to every env above its Monitor (residual PPO's)."""
     if wrapper is not None and vec == "batched":
-        raise ValueError("vec='batched' steps the walkers in one kernel and cannot take a per-env wrapper "
-                         "(residual_ppo): use vec='dummy' or 'subproc'")
-    if vec == "batched":  # the native batched analytic walkers (biped_envs.vector), one kernel for all envs
+        raise ValueError("vec='batched' steps the walkers in one call (gym.make_vec) and cannot take a per-env "
+                         "wrapper (residual_ppo): use vec='dummy' or 'subproc'")
+    if vec == "batched":  # the native batched walkers (biped_envs.vector, biped_envs.mujoco_vector)
         batched = SB3VecEnvAdapter(gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point",
                                                 **env_kwargs))
         batched.seed(seed)

@@ -69,7 +69,10 @@ def render() -> str:
         "",
         "## MuJoCo walkers (`MujocoWalkerEnv`)",
         "",
-        "MuJoCo's gravity is fixed at 9.81 m/s² (`biped_envs.mujoco.walker.GRAVITY`): these envs take no `gravity`.",
+        "MuJoCo's gravity is fixed at 9.81 m/s² (`biped_envs.mujoco.walker.GRAVITY`): these envs take no `gravity`. "
+        "The batched env (`gym.make_vec(id, num_envs=n)`, `biped_envs.mujoco_vector.MujocoWalkerVectorEnv`) takes "
+        "the same, and `num_envs`, `max_episode_steps` and `autoreset_mode` (`\"SameStep\"`, the default, or "
+        "`\"NextStep\"`).",
         "",
     ]
     general = [name for name in env_parameters(mw.MujocoWalkerEnv) if name not in mw.PHYSICAL_KWARGS]
