@@ -2,7 +2,7 @@
 
 The criterion, on the evaluation success rates ``s_1 … s_n`` logged every ``eval_freq`` steps: smooth them over
 ``window`` evaluations (``w_k`` = mean of ``s_{k-window+1} … s_k``); the run has plateaued at evaluation ``n`` once
-it has at least ``min_timesteps`` steps and either ``w_n`` is 1 (nothing left to gain) or no ``w_k`` of the last
+``w_n`` is 1 (nothing left to gain), or once it has at least ``min_timesteps`` steps and no ``w_k`` of the last
 ``patience`` evaluations exceeds the best ``w_k`` before them by more than ``tolerance``. Success, not return, is the
 measure because success is what the comparison reports; the window averages the few episodes of each evaluation.
 It is SB3's ``StopTrainingOnNoModelImprovement`` (patience after a minimum) applied to smoothed success, with a
@@ -51,11 +51,11 @@ class PlateauStop:
     def reached(self, timesteps, success) -> bool:
         """Whether the run with evaluations at ``timesteps`` and success rates ``success`` has plateaued."""
         success = np.asarray(success, dtype=float)
-        if len(success) < self.window or not len(timesteps) or timesteps[-1] < self.min_timesteps:
+        if len(success) < self.window:
             return False
         smooth = np.convolve(success, np.ones(self.window) / self.window, mode="valid")
-        if smooth[-1] >= 1.0 - 1e-12:
+        if smooth[-1] >= 1.0 - 1e-12:  # perfect: nothing left to gain, however few the steps
             return True
-        if len(smooth) <= self.patience:
+        if timesteps[-1] < self.min_timesteps or len(smooth) <= self.patience:
             return False
         return bool(smooth[-self.patience:].max() <= smooth[:-self.patience].max() + self.tolerance + 1e-12)

@@ -33,6 +33,8 @@ def test_no_stop_before_the_minimum_timesteps():
     stop = PlateauStop(min_timesteps=50, patience=1, window=1)
     assert not stop.reached(steps(4), [0.0] * 4)   # last evaluation at 40 steps
     assert stop.reached(steps(5), [0.0] * 5)       # at 50
+    assert stop.reached(steps(3), [1.0] * 3)       # perfect success stops before the minimum
+    assert not PlateauStop(min_timesteps=50, window=3).reached(steps(3), [1.0, 1.0, 0.9])
 
 
 @pytest.mark.parametrize("config, name", [({"patience": 0}, "patience"), ({"window": 2.5}, "window"),
