@@ -29,5 +29,6 @@ groups:
     budgets: [2.0e+6]
 report:
   out: docs/results_v1
+  keep: trained_agents
   episodes: 50
   push_forces: [0, 20, 40, 60, 80, 100]
