@@ -26,7 +26,6 @@ import random
 import re
 import shlex
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
@@ -45,23 +44,26 @@ _VECTOR = ["tests/test_vector.py", "tests/test_vector_autoreset.py"]
 _SLOW = ("not success_earns_more and not walks_indefinitely and not follows_gym_make and not ppo_learns"
          " and not large_batch and not forked and not pickled and not whichever and not 1000"
          " and not kwargs2")
+# The exact tests (issue 20), first: a second or two in all, they kill most mutants before the slower ones run.
+_EXACT = ["tests/test_exact_outputs.py", "tests/test_exact_physics.py", "tests/test_exact_guards.py"]
 # The tests run on a mutant of each file (pytest arguments): the ones that exercise it, seconds without the JIT.
 TESTS = {
-    "biped_envs/models/batch.py": [*_VECTOR, "-k", _SLOW],
-    "biped_envs/models/compass_gait.py": [*_PHYSICS, "tests/test_analytic_envs.py", "-k", _SLOW],
-    "biped_envs/models/integrator.py": _PHYSICS,
-    # tests/test_lanes.py records a 500-env batch: minutes without the JIT; the batch against SyncVectorEnv steps lanes
-    "biped_envs/models/lanes.py": [*_VECTOR, "-k", _SLOW],
-    "biped_envs/models/linalg.py": _PHYSICS,
-    "biped_envs/models/params.py": ["tests/test_validation.py", *_PHYSICS],
-    "biped_envs/models/rewards.py": [*_ENVS, "-k", _SLOW],
-    "biped_envs/models/rimless_wheel.py": ["tests/test_rimless_and_simplest.py"],
-    "biped_envs/models/simplest_walker.py": ["tests/test_rimless_and_simplest.py"],
-    "biped_envs/models/systems.py": _PHYSICS,
-    "biped_envs/models/trig.py": _PHYSICS,
-    "biped_envs/models/walker.py": [*_PHYSICS, "tests/test_analytic_envs.py", "-k", _SLOW],
-    "biped_envs/tasks.py": [*_ENVS, "tests/test_validation.py", "-k", _SLOW],
-    "biped_envs/vector.py": [*_VECTOR, "-k", _SLOW],
+    "biped_envs/models/batch.py": [*_EXACT, *_VECTOR, "-k", _SLOW],
+    "biped_envs/models/compass_gait.py": [*_EXACT, *_PHYSICS, "tests/test_analytic_envs.py", "-k", _SLOW],
+    "biped_envs/models/integrator.py": [*_EXACT, *_PHYSICS],
+    # tests/test_lanes.py records a 500-env batch (minutes without the JIT); the batch against SyncVectorEnv steps
+    # the lanes
+    "biped_envs/models/lanes.py": [*_EXACT, *_VECTOR, "-k", _SLOW],
+    "biped_envs/models/linalg.py": [*_EXACT, *_PHYSICS],
+    "biped_envs/models/params.py": [*_EXACT, "tests/test_validation.py", *_PHYSICS],
+    "biped_envs/models/rewards.py": [*_EXACT, *_ENVS, "-k", _SLOW],
+    "biped_envs/models/rimless_wheel.py": [*_EXACT, "tests/test_rimless_and_simplest.py"],
+    "biped_envs/models/simplest_walker.py": [*_EXACT, "tests/test_rimless_and_simplest.py"],
+    "biped_envs/models/systems.py": [*_EXACT, *_PHYSICS],
+    "biped_envs/models/trig.py": [*_EXACT, *_PHYSICS],
+    "biped_envs/models/walker.py": [*_EXACT, *_PHYSICS, "tests/test_analytic_envs.py", "-k", _SLOW],
+    "biped_envs/tasks.py": [*_EXACT, *_ENVS, "tests/test_validation.py", "-k", _SLOW],
+    "biped_envs/vector.py": [*_EXACT, *_VECTOR, "-k", _SLOW],
 }
 # What the scratch copy holds: the package, the tests and what they import.
 COPIED = ["biped_envs", "tests", "rule_baselines", "agents", "scripts", "docs", "pyproject.toml"]
@@ -194,7 +196,7 @@ def run(args: argparse.Namespace) -> None:
 
 def pytest_without_jit(arguments: list[str]) -> int:
     """pytest with numba's disabled ``@njit`` returning the function with ``py_func`` set to itself."""
-    import numba.core.decorators as decorators
+    from numba.core import decorators
 
     jit_wrapper = decorators._jit
 

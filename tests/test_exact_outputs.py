@@ -41,7 +41,7 @@ def _expected_success(task, steps: int, at_rest: bool, fallen: bool, distance: f
                                        "min_steps": 1}),
     ("biped_envs/CompassGaitRecover-v1", {"healthy_reward": 0.3, "speed_reward_weight": 0.7, "min_steps": 0,
                                           "push_interval": 0.5}),
-])
+], ids=["Passive", "Walk", "Recover-v1"])
 def test_each_term_and_info_entry_of_a_step_is_its_definition(env_id, kwargs):
     env = gym.make(env_id, **kwargs)
     base = env.unwrapped

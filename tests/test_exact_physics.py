@@ -7,22 +7,39 @@ import math
 import numpy as np
 import pytest
 
+from biped_envs.models import walker as wk
 from biped_envs.models.compass_gait import (
+    BETA,
+    DBETA,
+    DFOOT_X,
     DTH_ST,
     DTH_SW,
     N_INPUT,
     N_STATE,
+    PIVOT,
+    PIVOT_FLAT,
+    PIVOT_TOE,
+    SLIDE_DIR,
     TH_ST,
     TH_SW,
     U_HIP,
+    U_STANCE_ANKLE,
+    WORK,
+    moving_foot_rates,
+    moving_foot_solve,
     moving_heel_strike_rates,
+    positive_power,
     single_support_accel,
     single_support_reaction,
 )
+from biped_envs.models.integrator import WS_MAT, WS_VEC, new_workspace
 from biped_envs.models.params import CompassGaitParams
 
 PARAMS = CompassGaitParams(hip_mass=7.0, leg_mass=3.0, leg_length=0.8, leg_com=0.3, slope=math.radians(2.0))
 P = PARAMS.as_array()
+# The walker's own scratch views, so that these calls use the kernels' compiled signatures (tests/test_sliding_feet.py).
+_WORKSPACE = new_workspace()
+SCRATCH = (_WORKSPACE[WS_MAT:WS_MAT + 5, :5], _WORKSPACE[WS_VEC, :5])
 
 
 def _masses(th1, th2, params=PARAMS):
@@ -87,3 +104,51 @@ def test_a_heel_strike_with_a_moving_ankle_conserves_both_momenta_with_the_ankle
     after_trailing = m * _cross(trail - new_hip, v_trail)
     assert after_foot == pytest.approx(about_foot, abs=1e-10)
     assert after_trailing == pytest.approx(trailing, abs=1e-10)
+
+
+@pytest.mark.parametrize("direction", [1.0, -1.0, 0.0])
+def test_a_sliding_stance_foot_meets_coulombs_law_in_either_direction_and_a_sticking_one_stays(direction):
+    """Sliding (σ = ±1): F_x = −μd σ F_y, friction against the slip; sticking (σ = 0): no foot acceleration."""
+    params = CompassGaitParams(foot_contact="slide_and_roll", static_friction=0.5, dynamic_friction=0.4)
+    x = np.zeros(N_STATE)
+    x[[TH_ST, TH_SW, DTH_ST, DTH_SW]] = (0.1, -0.2, 0.8, -0.3)
+    x[SLIDE_DIR], x[DFOOT_X], x[PIVOT] = direction, 0.2 * direction, PIVOT_FLAT
+    u = np.zeros(N_INPUT)
+    u[U_HIP] = 5.0
+    _, _, ddc, _, fx, fy = moving_foot_solve(x, u, params.as_array(), *SCRATCH)
+    assert fy > 0.0
+    if direction:
+        assert fx == pytest.approx(-0.4 * direction * fy, rel=1e-12)
+    else:
+        assert ddc == 0.0
+
+
+@pytest.mark.parametrize("u_hip, u_ankle", [(4.0, 3.0), (-4.0, 3.0), (4.0, -3.0), (-4.0, -3.0)])
+def test_the_positive_work_rate_counts_each_actuator_only_while_it_does_work(u_hip, u_ankle):
+    """Hip power τ_hip (θ̇_sw − θ̇_st), ankle power τ_ankle times the leg's rate relative to the foot (θ̇_st, or
+    θ̇_st − β̇ on a rolling foot), each counted where positive."""
+    dth1, dth2, dbeta = 0.9, -0.5, 0.3
+    hip, ankle = max(0.0, u_hip * (dth2 - dth1)), max(0.0, u_ankle * dth1)
+    assert positive_power(dth1, dth2, u_hip, u_ankle) == pytest.approx(hip + ankle, rel=1e-15)
+    x = np.zeros(N_STATE)
+    x[DTH_ST], x[DTH_SW], x[DBETA] = dth1, dth2, dbeta
+    u = np.zeros(N_INPUT)
+    u[U_HIP], u[U_STANCE_ANKLE] = u_hip, u_ankle
+    dx = np.zeros(N_STATE)
+    moving_foot_rates(x, u, P, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, dx)
+    assert dx[WORK] == pytest.approx(hip + max(0.0, u_ankle * (dth1 - dbeta)), rel=1e-15)
+
+
+def test_a_rolling_stance_foot_that_lands_flat_stops_turning():
+    """On its toe and turning back (β = 0.01, β̇ = −2) under an ankle torque the toe holds, the foot lands flat
+    within the step: plain single support again, the foot's pitch and pitch rate 0."""
+    p = CompassGaitParams(slope=0.04, foot_contact="slide_and_roll").as_array()
+    s = wk.new_walker_state()
+    s[[TH_ST, TH_SW, BETA]] = 0.2, -0.2, 0.01
+    s[[DTH_ST, DTH_SW, DBETA]] = 1.0, 0.3, -2.0
+    s[wk.MODE], s[PIVOT] = wk.MOVING, PIVOT_TOE
+    u = np.zeros(N_INPUT)
+    u[U_STANCE_ANKLE] = -10.0
+    wk.walker_step(s, u, p, 0.01, 0.01)
+    assert s[wk.MODE] == wk.SINGLE and s[PIVOT] == PIVOT_FLAT
+    assert s[BETA] == 0.0 and s[DBETA] == 0.0
