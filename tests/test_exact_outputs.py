@@ -164,3 +164,53 @@ def test_the_reset_info_is_the_start_states_kinematics(vector):
     assert np.array_equal(info["post_impact_state"], start)
     assert info["distance"] == 0.0 and info["positive_work"] == 0.0 and info["steps_taken"] == 0
     assert info["phase"] == "single" and not info["fallen"] and info["fall_reason"] == ""
+
+
+@pytest.mark.parametrize("vector", [False, True])
+def test_standing_on_two_feet_the_centre_of_pressure_is_midway_between_the_ankles(vector):
+    """At rest (θ_sw = −θ_st = α, no rates, no torque) each foot carries half the weight by symmetry: the centre of
+    pressure lies at −L sin α from the front ankle, halfway to the rear one at −2 L sin α."""
+    alpha, L = 0.2, 0.9
+    options = {"init_state": (-alpha, alpha, 0.0, 0.0)}
+    if vector:
+        envs = gym.make_vec("biped_envs/CompassGaitWalk-v0", num_envs=2, leg_length=L)
+        _, infos = envs.reset(seed=0, options=options)
+        zmp, inside = infos["zmp"][0], infos["zmp_in_support"][0]
+    else:
+        _, info = gym.make("biped_envs/CompassGaitWalk-v0", leg_length=L).reset(seed=0, options=options)
+        zmp, inside = info["zmp"], info["zmp_in_support"]
+    assert zmp == pytest.approx(-L * math.sin(alpha), rel=1e-9) and inside
+
+
+@pytest.mark.parametrize("duration", [0.1, 0.25])
+def test_a_push_lasts_push_duration_in_the_single_and_the_batched_form(duration):
+    """Stepped every 0.01 s, each push is on for duration / 0.01 control steps, the same ones in both forms."""
+    task = make_task("Recover", push_interval=0.2, push_duration=duration)
+    single_rng, batch_rngs = np.random.default_rng(3), [np.random.default_rng(3), np.random.default_rng(4)]
+    task.reset_disturbances(single_rng)
+    single = [task.push_force(0.01 * k, single_rng) for k in range(400)]
+    task.reset_disturbances(batch_rngs)
+    batch = np.array([task.push_force(np.full(2, 0.01 * k), batch_rngs) for k in range(400)])
+    assert np.array_equal(batch[:, 0], single)
+    steps = round(duration / 0.01)
+    for forces in (np.array(single), batch[:, 1]):
+        on = np.flatnonzero(forces)
+        starts = on[np.diff(on, prepend=-2) > 1]
+        starts, end = starts[:-1], starts[-1]  # the pushes before the last, which may run past the end
+        assert len(starts) >= 2
+        pushed = np.zeros(end, dtype=bool)
+        for start in starts:
+            assert np.all(forces[start:start + steps] == forces[start])
+            pushed[start:start + steps] = True
+        assert np.array_equal(forces[:end] != 0.0, pushed)
+
+
+def test_a_batch_too_large_for_the_memory_says_how_much_it_needs_and_how_much_there_is(monkeypatch):
+    import os
+
+    from biped_envs.vector import CompassGaitVectorEnv
+
+    pages = {"SC_PAGE_SIZE": 4096, "SC_PHYS_PAGES": 2**18}  # 1 GiB
+    monkeypatch.setattr(os, "sysconf", lambda name: pages[name])
+    with pytest.raises(ValueError, match=r"num_envs=1000000 would need about .* this machine has 1 GiB"):
+        CompassGaitVectorEnv(num_envs=10**6)
