@@ -152,3 +152,16 @@ def test_a_rolling_stance_foot_that_lands_flat_stops_turning():
     wk.walker_step(s, u, p, 0.01, 0.01)
     assert s[wk.MODE] == wk.SINGLE and s[PIVOT] == PIVOT_FLAT
     assert s[BETA] == 0.0 and s[DBETA] == 0.0
+
+
+def test_a_sliding_flat_foot_whose_centre_of_pressure_reaches_its_toe_rolls_onto_it_and_slides_on():
+    """Sliding forward at 0.5 m/s on a flat foot (μ 0.3/0.25), an ankle torque of −40 N·m puts the centre of
+    pressure past the toe within the step: the foot turns onto its toe (β > 0) and keeps sliding."""
+    p = CompassGaitParams(foot_contact="slide_and_roll", static_friction=0.3, dynamic_friction=0.25).as_array()
+    s = wk.new_walker_state()
+    s[TH_ST] = s[TH_SW] = 0.05
+    s[wk.MODE], s[SLIDE_DIR], s[DFOOT_X] = wk.MOVING, 1.0, 0.5
+    u = np.zeros(N_INPUT)
+    u[U_STANCE_ANKLE] = -40.0
+    wk.walker_step(s, u, p, 0.01, 0.01)
+    assert s[wk.MODE] == wk.MOVING and s[PIVOT] == PIVOT_TOE and s[BETA] > 0.0 and s[SLIDE_DIR] == 1.0
