@@ -140,11 +140,11 @@ def test_the_positive_work_rate_counts_each_actuator_only_while_it_does_work(u_h
 
 
 def test_a_rolling_stance_foot_that_lands_flat_stops_turning():
-    """On its toe and turning back (β = 0.01, β̇ = −2) under an ankle torque the toe holds, the foot lands flat
-    within the step: plain single support again, the foot's pitch and pitch rate 0."""
+    """On its toe and turning back (β = 0.01, β̇ = −2) under an ankle torque the toe holds, the swing foot 4 cm up,
+    the foot lands flat within the step: plain single support again, the foot's pitch and pitch rate 0."""
     p = CompassGaitParams(slope=0.04, foot_contact="slide_and_roll").as_array()
     s = wk.new_walker_state()
-    s[[TH_ST, TH_SW, BETA]] = 0.2, -0.2, 0.01
+    s[[TH_ST, TH_SW, BETA]] = 0.1, -0.3, 0.01
     s[[DTH_ST, DTH_SW, DBETA]] = 1.0, 0.3, -2.0
     s[wk.MODE], s[PIVOT] = wk.MOVING, PIVOT_TOE
     u = np.zeros(N_INPUT)
