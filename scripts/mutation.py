@@ -3,7 +3,7 @@
 Not part of CI: a run takes tens of minutes. It regenerates the numbers of docs/mutation.md:
 
     nice -n 10 env PYTHONPATH=. python scripts/mutation.py [--sample 70] [--seed 20] [--out runs/mutation.json]
-    nice -n 10 env PYTHONPATH=. python scripts/mutation.py --only 'biped_envs/tasks.py:core/AddNot:3' ...
+    nice -n 10 env PYTHONPATH=. python scripts/mutation.py --only 'biped_envs/tasks.py:core/NumberReplacer:181' ...
 
 cosmic-ray (``cosmic_ray.commands.init``) enumerates every mutation of the target files; this script keeps those of
 the operators in ``OPERATORS`` (a change a plausible bug makes; not the bitwise, shift, modulo and power
