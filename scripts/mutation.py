@@ -1,6 +1,7 @@
 """Mutation testing of the physics kernels, the tasks and the batched env (issue 20), with cosmic-ray.
 
-Not part of CI: a run takes tens of minutes. It regenerates the numbers of docs/mutation.md:
+Not part of CI: a run takes tens of minutes (install cosmic-ray with `pip install -e ".[mutation]"`). It
+regenerates the numbers of docs/mutation.md:
 
     nice -n 10 env PYTHONPATH=. python scripts/mutation.py [--sample 70] [--seed 20] [--out runs/mutation.json]
     nice -n 10 env PYTHONPATH=. python scripts/mutation.py --only 'biped_envs/tasks.py:core/NumberReplacer:181' ...
