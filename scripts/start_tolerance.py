@@ -6,7 +6,9 @@ std ``--noise`` (normalised action units) added to every action, rigid feet agai
 Prints, for each ``foot_contact``, the success rate over the seeds and the fall reasons. The noise generator is
 seeded by the episode seed, so both contact models see the same noise sequence until their states part. With
 ``--random-std S`` it also prints the mean episode length of zero-mean Gaussian actions of std S (an untrained
-policy's, the issue's 0.37) from the same starts.
+policy's, the issue's 0.37) from the same starts; with ``--ppo-episodes N`` the mean episode length of a fresh
+stable-baselines3 PPO (the shipped hyperparameters, agents/hyperparams/ppo.yml: log_std_init −1, std 0.37; its
+stochastic actions through VecNormalize as in training) over N episodes from the first seed.
 """
 
 from __future__ import annotations
@@ -59,6 +61,33 @@ def random_length(foot_contact: str, std: float, seeds: range) -> tuple[float, C
     return float(np.mean(lengths)), ends
 
 
+def ppo_initial_length(foot_contact: str, episodes: int, seed: int) -> tuple[float, Counter]:
+    """Mean episode length (control steps) of an untrained PPO policy with the shipped hyperparameters."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from agents.config import hyperparams_for, split
+
+    env_id = "biped_envs/CompassGaitStart-v0"
+    run, algo_kwargs = split(hyperparams_for(env_id))
+    venv = DummyVecEnv([lambda: gym.make(env_id, foot_contact=foot_contact)])
+    venv.seed(seed)
+    if run.get("normalize"):
+        venv = VecNormalize(venv)
+    model = PPO(run.get("policy", "MlpPolicy"), venv, seed=seed, device="cpu", **algo_kwargs)
+    lengths, ends, steps = [], Counter(), 0
+    obs = venv.reset()
+    while len(lengths) < episodes:
+        action, _ = model.predict(obs, deterministic=False)
+        obs, _, done, infos = venv.step(action)
+        steps += 1
+        if done[0]:
+            lengths.append(steps)
+            ends[infos[0].get("fall_reason") or "truncated"] += 1
+            steps = 0
+    return float(np.mean(lengths)), ends
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--noise", type=float, default=0.05)
@@ -67,6 +96,7 @@ def main() -> None:
     parser.add_argument("--rule", default="thesis")
     parser.add_argument("--contacts", nargs="+", default=["rigid", "slide_and_roll"])
     parser.add_argument("--random-std", type=float, default=None)
+    parser.add_argument("--ppo-episodes", type=int, default=0)
     args = parser.parse_args()
     if args.noise < 0.0:
         parser.error("--noise must be >= 0")
@@ -79,6 +109,10 @@ def main() -> None:
             length, ends = random_length(contact, args.random_std, seeds)
             print(f"{contact}: N(0, {args.random_std}²) actions: mean episode length {length:.1f} steps; "
                   f"ends {dict(ends)}")
+        if args.ppo_episodes > 0:
+            length, ends = ppo_initial_length(contact, args.ppo_episodes, seeds.start)
+            print(f"{contact}: fresh PPO (agents/hyperparams/ppo.yml): mean episode length {length:.1f} steps over "
+                  f"{args.ppo_episodes} episodes; ends {dict(ends)}")
 
 
 if __name__ == "__main__":

@@ -9,9 +9,15 @@ from biped_envs.models import walker as wk
 from biped_envs.models.compass_gait import (
     BETA,
     DBETA,
+    DFOOT_X,
+    DTH_ST,
+    DTH_SW,
+    FOOT_X,
     FRICTION_LOSS,
     N_INPUT,
     N_STATE,
+    PIVOT,
+    PIVOT_TOE,
     SLIDE_DIR,
     TH_ST,
     TH_SW,
@@ -22,6 +28,7 @@ from biped_envs.models.compass_gait import (
     U_STANCE_ANKLE,
     U_TRAILING_ANKLE,
     WORK,
+    ankle_kinematics,
     kinetic_energy,
     moving_foot_energy,
     potential_energy,
@@ -314,3 +321,73 @@ def test_the_rigid_four_bar_falls_where_the_sliding_one_slides():
     wk.walker_step(s, u, SLIDING_P, 0.01, 0.01)
     assert wk.FALL_REASONS[int(rigid[wk.FALL_REASON])] == "slip"
     assert s[wk.MODE] == wk.PUSH_OFF and s[wk.SLIPPED] and s[SLIDE_DIR] == -1.0  # back, under the rear leg's pull
+
+
+# --- The four-bar's front foot lifting: the walker stands on its rear toe (foot_contact "slide_and_roll") ---------
+
+
+def world_masses(s, params):
+    """(position, velocity) of the hip mass, then of the two leg masses sorted along the ground, in the world: the
+    stance ankle where ``ankle_kinematics`` puts it from ``STANCE_X`` (in the four-bar the flat front foot's)."""
+    L, a = params.leg_length, params.leg_com
+    b = L - a
+    if s[wk.MODE] == wk.PUSH_OFF:
+        ax, ay, vx, vy = s[FOOT_X], 0.0, s[DFOOT_X], 0.0
+    else:
+        ax, ay, vx, vy = ankle_kinematics(s, params.as_array())
+    th1, th2, w1, w2 = s[TH_ST], s[TH_SW], s[DTH_ST], s[DTH_SW]
+    e1, de1 = np.array([math.sin(th1), math.cos(th1)]), np.array([math.cos(th1), -math.sin(th1)]) * w1
+    e2, de2 = np.array([math.sin(th2), math.cos(th2)]), np.array([math.cos(th2), -math.sin(th2)]) * w2
+    A, vA = np.array([ax + s[wk.STANCE_X], ay]), np.array([vx, vy])
+    hip, v_hip = A + L * e1, vA + L * de1
+    legs = sorted([(A + a * e1, vA + a * de1), (hip - b * e2, v_hip - b * de2)], key=lambda m: m[0][0])
+    return np.concatenate([hip, v_hip] + [np.concatenate(m) for m in legs])
+
+
+def lifting_four_bar():
+    """A four-bar 0.05 s into a push-off from α = 0.2 (1.1 × the threshold torque), and a harder push (1.3 × the
+    threshold, the thesis rule's saturated −30 N·m) under which its front foot's normal force is negative at once:
+    the rear toe takes the whole weight and more (the foot lifts)."""
+    s = walker_at_rest(0.2)
+    _, u = standing(0.2, 1.1 * push_off_threshold(0.2))
+    for _ in range(5):
+        wk.walker_step(s, u, SLIDING_P, 0.01, 0.01)
+    assert s[wk.MODE] == wk.PUSH_OFF and s[BETA] > 0.0
+    u[U_TRAILING_ANKLE] = 1.3 * push_off_threshold(0.2)
+    assert push_off_reactions(s, u, SLIDING_P)[1] < 0.0
+    return s, u
+
+
+def test_a_front_foot_lifting_in_the_four_bar_leaves_the_walker_on_its_rear_toe_with_every_velocity_kept():
+    """A contact that opens is no impact: every point mass keeps its position and velocity, and the rear toe its
+    place, as the four-bar becomes single support on the rear leg rolled on its toe (the rigid model falls)."""
+    s, u = lifting_four_bar()
+    rigid = s.copy()
+    wk.walker_step(rigid, u, P, 0.01, 0.01)
+    assert wk.FALL_REASONS[int(rigid[wk.FALL_REASON])] == "lift_off"
+    before = s.copy()
+    wk.walker_step(s, u, SLIDING_P, 1e-12, 0.01)  # the event at the step's start, then 1e-12 s on
+    assert s[wk.MODE] == wk.MOVING and s[PIVOT] == PIVOT_TOE and s[wk.SWING_LEADS] == 1.0
+    assert s[wk.STANCE_LEG] == 1.0 - before[wk.STANCE_LEG]
+    assert s[BETA] == pytest.approx(before[BETA], abs=1e-9) and s[BETA] > 0.0
+    np.testing.assert_allclose(world_masses(s, SLIDING), world_masses(before, SLIDING), atol=1e-9)
+    assert s[wk.STANCE_X] + PARAMS.toe_length == pytest.approx(before[wk.STANCE_X] + before[TOE_X], abs=1e-12)
+    assert moving_foot_energy(s, SLIDING_P) == pytest.approx(four_bar_energy(before), abs=1e-9)
+
+
+def test_the_lifted_front_foot_landing_again_is_no_step():
+    """With the rear ankle (now the stance ankle) pushing on, the lifted front foot comes down ahead of the rear one
+    again within the next control step: an impact, but the feet keep their order, so the walker has taken no
+    step; the rear foot leaves and the walker stands on the front foot."""
+    s, u = lifting_four_bar()
+    wk.walker_step(s, u, SLIDING_P, 1e-12, 0.01)
+    assert s[wk.MODE] == wk.MOVING
+    u[:] = 0.0
+    u[U_STANCE_ANKLE] = -5.0
+    for _ in range(100):
+        wk.walker_step(s, u, SLIDING_P, 0.01, 0.01)
+        if s[wk.SWING_LEADS] == 0.0:
+            break
+    assert s[wk.SWING_LEADS] == 0.0 and s[wk.MODE] == wk.SINGLE
+    assert s[wk.STEPS] == 0.0 and s[wk.HEEL_STRUCK] == 0.0
+    assert s[wk.STANCE_LEG] == 0.0  # the front leg carries the walker again

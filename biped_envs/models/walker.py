@@ -120,9 +120,10 @@ STANCE_LEG = N_STATE + 3  # which physical leg (0 or 1) is the stance leg, for r
 FALL_REASON = N_STATE + 4
 POST_IMPACT = N_STATE + 5  # four entries: the state right after the last heel strike
 HEEL_STRUCK = N_STATE + 9  # a heel strike happened during the last control step
-SLIPPED = N_STATE + 10  # a contact left its friction cone (rigid) or a foot slid (slide_and_roll) in the last step
-SLID = N_STATE + 11  # distance the stance feet slid since reset, up to the start of the current sliding stretch
-N_WALKER = N_STATE + 12
+SWING_LEADS = N_STATE + 10  # the swing foot is the leading one (it lifted in front): its landing is no step
+SLIPPED = N_STATE + 11  # a contact left its friction cone (rigid) or a foot slid (slide_and_roll) in the last step
+SLID = N_STATE + 12  # distance the stance feet slid since reset, up to the start of the current sliding stretch
+N_WALKER = N_STATE + 13
 
 # A control step may contain several phase changes (e.g. toe-off then a quick heel strike); this bounds them so
 # that a chattering sequence cannot stall the step.
@@ -146,6 +147,7 @@ def _fall(s, reason):
 @njit(cache=True)
 def come_to_rest(s):
     s[MODE] = REST
+    s[SWING_LEADS] = 0.0
     s[BETA] = 0.0
     s[DTH_ST] = 0.0
     s[DTH_SW] = 0.0
@@ -253,12 +255,14 @@ def _moving_impact(s, p, direction):
 @njit(cache=True)
 def _heel_strike(s, p):
     lifts = _moving_impact(s, p, 1.0) if s[MODE] == MOVING else _impact(s, p, 1.0)
-    s[STEPS] += 1.0
-    s[HEEL_STRUCK] = 1.0
-    s[POST_IMPACT] = s[TH_ST]
-    s[POST_IMPACT + 1] = s[TH_SW]
-    s[POST_IMPACT + 2] = s[DTH_ST]
-    s[POST_IMPACT + 3] = s[DTH_SW]
+    if s[SWING_LEADS] == 0.0:
+        s[STEPS] += 1.0
+        s[HEEL_STRUCK] = 1.0
+        s[POST_IMPACT] = s[TH_ST]
+        s[POST_IMPACT + 1] = s[TH_SW]
+        s[POST_IMPACT + 2] = s[DTH_ST]
+        s[POST_IMPACT + 3] = s[DTH_SW]
+    s[SWING_LEADS] = 0.0  # the feet are in their walking order again (both landed ahead of the other once)
     # If the trailing foot's normal velocity is not upward it stays on the ground and the double-support impact
     # stops the walker.
     if not lifts:
@@ -269,6 +273,7 @@ def _heel_strike(s, p):
 def _back_landing(s, p):
     """A swing foot landing behind the rolling-back walker: the mirrored heel strike. Not a step."""
     lifts = _moving_impact(s, p, -1.0) if s[MODE] == MOVING else _impact(s, p, -1.0)
+    s[SWING_LEADS] = 0.0
     if not lifts:  # the front foot would be driven into the ground: both feet stay down
         come_to_rest(s)
 
@@ -293,6 +298,8 @@ def _leave_rest(s, u, p):
     if ffy <= 0.0:  # the front foot lifts: the rear leg becomes the stance leg
         _swap_legs(s, p)
         s[MODE] = SINGLE
+        if p[FOOT_CONTACT] != RIGID:
+            s[SWING_LEADS] = 1.0
         return False
     if abs(ffx) > mu * ffy or abs(rfx) > mu * rfy:
         _fall(s, FELL_SLIP)
@@ -370,6 +377,8 @@ def _apply_event(s, u, system, event, p, ws):
             if s[SLIDE_DIR] != 0.0:
                 _settle_four_bar_slide(s)
             come_to_rest(s)
+        elif event == sy.FRONT_LIFT_OFF and p[FOOT_CONTACT] != RIGID:
+            _front_lifts(s, p)
         elif event == sy.FRONT_LIFT_OFF:
             _fall(s, FELL_LIFT_OFF)
         elif event == sy.FRONT_SLIP and p[FOOT_CONTACT] != RIGID:
@@ -382,6 +391,28 @@ def _apply_event(s, u, system, event, p, ws):
             _fall(s, FELL_SLIP)
         else:
             _fall(s, FELL_ZMP)
+
+
+@njit(cache=True)
+def _front_lifts(s, p):
+    """The four-bar's front foot unloads: the walker stands on the rear toe, the moving-foot phase on the rear leg
+    rolled on its toe, with the four-bar's pitch and rates (a contact that opens: no impact, the velocities are
+    continuous). A sliding front foot's slide is settled first. The lifted front foot is the leading swing foot:
+    its landing again is no step (``SWING_LEADS``)."""
+    if s[SLIDE_DIR] != 0.0:
+        _settle_four_bar_slide(s)
+    toe_at = s[STANCE_X] + s[TOE_X]
+    th1, dth1 = s[TH_ST], s[DTH_ST]
+    s[TH_ST], s[DTH_ST] = s[TH_SW], s[DTH_SW]
+    s[TH_SW], s[DTH_SW] = th1, dth1
+    s[STANCE_LEG] = 1.0 - s[STANCE_LEG]
+    s[STANCE_X] = toe_at - p[FOOT_TOE]  # where the rear ankle stands flat with its toe where it is
+    s[FOOT_X] = 0.0
+    s[DFOOT_X] = 0.0
+    s[SLIDE_DIR] = 0.0
+    s[PIVOT] = PIVOT_TOE
+    s[MODE] = MOVING
+    s[SWING_LEADS] = 1.0
 
 
 @njit(cache=True, inline='always')
