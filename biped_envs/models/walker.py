@@ -40,6 +40,8 @@ leaves its static friction cone, or whose centre of pressure would pass its toe 
 In the four-bar (``PUSH_OFF``) the front foot slides too (``compass_gait.push_off_solve``: its ankle is free along
 the ground, its reaction on the cone's edge, F_x = −μd σ F_y): slip onset and stick as in ``MOVING`` (the
 ``FRONT_SLIP`` guard); at toe-off a sliding front foot slides on in ``MOVING``, at heel-down it stops (``REST``).
+A front foot that unloads lifts: the walker stands on the rear toe (``MOVING`` on the rear leg, ``_front_lifts``);
+the lifted foot's landing ahead again is no step (``SWING_LEADS``).
 Not yet: the rear toe sliding, the front foot rolling in the four-bar, and any sliding or rolling on two flat
 feet (``REST``): those keep the rigid contact's falls.
 
