@@ -190,13 +190,6 @@ def find_fixed_point(stepper: Stepper, z0: np.ndarray, tol: float = 1e-12, max_i
     return FixedPoint(point=z, residual=residual, eigenvalues=eigenvalues, iterations=iteration)
 
 
-def compass_gait_energy(state: np.ndarray, params: CompassGaitParams) -> float:
-    """Total mechanical energy (J) of a single-support state, potential energy relative to the stance ankle."""
-    p = params.as_array()
-    th1, th2, dth1, dth2 = state
-    return kinetic_energy(th1, th2, dth1, dth2, p) + potential_energy(th1, th2, p)
-
-
 def walker_energy(s: np.ndarray, p: np.ndarray) -> float:
     """Total mechanical energy (J) of the walker array ``s`` in single support (fixed or moving stance foot) or at
     rest, the potential energy relative to the ground at the origin of the stance positions (the slope frame's

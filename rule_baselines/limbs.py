@@ -92,11 +92,6 @@ class SwingLeg:
         slope = ls * (ls + lt * math.cos(q)) / (lt * lt + ls * ls + 2.0 * lt * ls * math.cos(q))
         return offset, slope
 
-    def line_length(self, q: float) -> float:
-        """Ankle-to-hip distance (m) at knee flexion ``q``."""
-        lt, ls = self.thigh_length, self.shank_length
-        return math.sqrt(lt * lt + ls * ls + 2.0 * lt * ls * math.cos(q))
-
     def flexion_for_length(self, length: float) -> float:
         """Knee flexion (rad) at which the ankle-to-hip distance is ``length`` (0 if that is longer than the leg)."""
         lt, ls = self.thigh_length, self.shank_length

@@ -368,11 +368,6 @@ def env_outputs(rows, with_terms, S, R, A, before, time, start_x, out, c, p, dt)
     _outputs_at(np.asarray(rows, dtype=np.intp), with_terms, S, R, A, before, time, start_x, F, B, I, P, c, p, dt)
 
 
-def read_walkers(S, U, p, R):
-    """``walker_readout`` of every row of ``S`` into the same row of ``R`` (``n × N_READOUT``)."""
-    _in_chunks(_read_rows, (S, U, R), (p,))
-
-
 def _in_chunks(kernel, rows: tuple[np.ndarray, ...], shared: tuple) -> None:
     """``kernel(*rows, *shared)`` over chunks of the rows (``_over_ranges``)."""
     def on_range(lo, hi, *_):

@@ -40,7 +40,6 @@ from biped_envs.models.params import (
     DYNAMIC_FRICTION,
     FOOT_HEEL,
     FOOT_TOE,
-    FRICTION,
     GRAVITY,
     HIP_MASS,
     LEG_COM,
@@ -210,13 +209,6 @@ def positive_power(dth1, dth2, u_hip, u_ankle):
     """The rate of the positive actuator work in single support (ankle and hip, each counted only while it
     does work)."""
     return max(0.0, u_ankle * dth1) + max(0.0, u_hip * (dth2 - dth1))
-
-
-@njit(cache=True, inline='always')
-def single_support_rhs(x, u, p, dx):
-    dd1, dd2 = single_support_accel(x, u, p)
-    dx[:] = 0.0
-    single_support_rates(x, u, dd1, dd2, dx)
 
 
 @njit(cache=True)
@@ -494,12 +486,6 @@ def centre_of_mass_x(th1, th2, p):
     s1, _ = sincos(th1)
     s2, _ = sincos(th2)
     return ((mh + m) * L * s1 + m * a * s1 - m * b * s2) / (mh + 2.0 * m)
-
-
-@njit(cache=True)
-def foot_limits(p):
-    """(heel, toe) distances of the foot edges from the ankle, and the friction coefficient."""
-    return p[FOOT_HEEL], p[FOOT_TOE], p[FRICTION]
 
 
 # --- The moving stance foot (``foot_contact="slide_and_roll"``) ----------------------------------------------------

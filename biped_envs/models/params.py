@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -193,11 +193,6 @@ class CompassGaitParams:
         return self._array
 
     __setstate__ = _read_only_again
-
-    def as_dict(self) -> dict[str, float]:
-        values = asdict(self)
-        values.pop("_array")
-        return values
 
 
 # Indices of the rimless wheel's parameter array.

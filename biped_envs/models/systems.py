@@ -1,7 +1,7 @@
 """The continuous systems the integrator knows, each with its vector field and its guard (event) functions.
 
 A guard is a smooth function of the state that is non-negative while nothing happens; an event is a crossing of
-a guard from ``>= 0`` to ``< 0`` at which ``guard_active`` holds. Numba cannot cache a kernel that receives another
+a guard from ``>= 0`` to ``< 0`` at which ``guard_active_in`` holds. Numba cannot cache a kernel that receives another
 function as an argument, so the systems are dispatched by an integer id rather than passed around.
 """
 
@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
 from biped_envs.models.compass_gait import (
@@ -41,7 +40,6 @@ from biped_envs.models.compass_gait import (
     single_support_rates,
     single_support_reaction,
     single_support_reaction_sc,
-    single_support_rhs,
 )
 from biped_envs.models.params import (
     FOOT_HEEL,
@@ -114,22 +112,9 @@ def n_guards(system):
 
 
 @njit(cache=True, inline='always')
-def rhs(system, x, u, p, dx):
-    if system == SINGLE_SUPPORT:
-        single_support_rhs(x, u, p, dx)
-    elif system == PUSH_OFF or system == MOVING_FOOT:
-        dx[:] = 0.0
-        rhs_in(system, x, u, p, dx, np.empty((5, 5)), np.empty(5))
-    elif system == SIMPLEST_WALKER:
-        simplest_walker_rhs(x, p, dx)
-    else:
-        rimless_wheel_rhs(x, p, dx)
-
-
-@njit(cache=True, inline='always')
 def rhs_in(system, x, u, p, dx, mat, vec):
-    """``rhs`` on the hot path: only the active entries of ``dx`` are written, and the four-bar's KKT solve uses
-    the scratch ``mat`` (5 × 5) and ``vec`` (5) instead of allocating."""
+    """The vector field of ``system`` at ``x`` under inputs ``u``: only the active entries of ``dx`` are written
+    (``*_ACTIVE``), and the KKT solves use the scratch ``mat`` (5 × 5) and ``vec`` (5) instead of allocating."""
     if system == SINGLE_SUPPORT:
         s1, c1 = sincos(x[TH_ST])
         s2, c2 = sincos(x[TH_SW])
@@ -191,7 +176,7 @@ def _moving_foot_guards(x, u, p, fx, fy, g):
 
 @njit(cache=True, inline='always')
 def guards_and_rhs(system, x, u, p, g, dx, mat, vec):
-    """``guards`` into ``g`` and ``rhs_in`` into ``dx`` at one state: the guards of the walker need the
+    """``guards_in`` into ``g`` and ``rhs_in`` into ``dx`` at one state: the guards of the walker need the
     accelerations (the ground reactions do), so the two share them, and the sines and cosines."""
     if system == SINGLE_SUPPORT:
         th1, th2 = x[TH_ST], x[TH_SW]
@@ -253,15 +238,10 @@ def _contact_guards(fx, fy, ankle_torque, p, g, offset):
     g[offset + 3] = p[FOOT_HEEL] * fy - ankle_torque
 
 
-@njit(cache=True)
-def guards(system, x, u, p, g):
-    """Fill ``g`` with the guard values of ``system`` at state ``x`` under inputs ``u``."""
-    guards_in(system, x, u, p, g, np.empty((5, 5)), np.empty(5))
-
-
 @njit(cache=True, inline='always')
 def guards_in(system, x, u, p, g, mat, vec):
-    """``guards`` with the four-bar's KKT solve in the scratch ``mat`` (5 × 5) and ``vec`` (5)."""
+    """Fill ``g`` with the guard values of ``system`` at state ``x`` under inputs ``u``; the KKT solves use the
+    scratch ``mat`` (5 × 5) and ``vec`` (5)."""
     th1, th2 = x[TH_ST], x[TH_SW]
     if system == SINGLE_SUPPORT:
         g[HEEL_STRIKE] = -(th1 + th2)
@@ -285,15 +265,10 @@ def guards_in(system, x, u, p, g, mat, vec):
         g[1] = th1 + half
 
 
-@njit(cache=True)
-def guard_active(system, index, x, u, p):
-    """Whether a crossing of guard ``index`` at state ``x`` is an event (rather than, say, foot scuffing)."""
-    return guard_active_in(system, index, x, u, p, np.empty((5, 5)), np.empty(5))
-
-
 @njit(cache=True, inline='always')
 def guard_active_in(system, index, x, u, p, mat, vec):
-    """``guard_active`` with the scratch of ``guards_in``."""
+    """Whether a crossing of guard ``index`` at state ``x`` is an event (rather than, say, foot scuffing); the
+    scratch as ``guards_in``'s."""
     if system == SINGLE_SUPPORT or system == SIMPLEST_WALKER:
         if index == HEEL_STRIKE:
             # Past mid-stance the swing foot is ahead; earlier crossings are the scuffing the thesis ignores.

@@ -1,7 +1,7 @@
 """The hybrid compass-gait walker with feet: one control step through every phase change it meets.
 
 Phases (``MODE``):
-- ``SINGLE``: one flat foot on the ground, 2 degrees of freedom (``compass_gait.single_support_rhs``).
+- ``SINGLE``: one flat foot on the ground, 2 degrees of freedom (``compass_gait.single_support_accel``).
 - ``PUSH_OFF``: both feet down, the rear one rotating about its toe: the four-bar, 1 degree of freedom.
 - ``REST``: standing still on two flat feet. The two legs and the ground form a rigid triangle, so nothing moves
   until the torques unload a foot or push the rear centre of pressure past its toe.
