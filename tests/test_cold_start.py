@@ -21,10 +21,8 @@ def _python(code: str, cache: Path, cwd: Path) -> subprocess.CompletedProcess:
 
 def test_the_cache_location_is_numbas_and_found_from_any_directory(tmp_path):
     cache = tmp_path / "cache"
-    here = _python("import biped_envs.models as m; print(m.kernel_cache_dir()); print(m.kernel_cache_dir(m._TESTS))",
-                   cache, tmp_path).stdout.split()
+    here = _python("import biped_envs.models as m; print(m.kernel_cache_dir())", cache, tmp_path).stdout.split()
     assert Path(here[0]).parent == cache and Path(here[0]).name.startswith("models_")
-    assert Path(here[1]).parent == cache and Path(here[1]).name.startswith("tests_")
     elsewhere = _python("import biped_envs.models as m; print(m.kernel_cache_dir())", cache, ROOT / "docs")
     assert elsewhere.stdout.split()[0] == here[0]
 
@@ -39,16 +37,14 @@ def test_a_cold_cache_says_so_in_one_line_until_every_kernel_is_compiled(tmp_pat
     assert COLD_MESSAGE not in warm.stderr and warm.stdout.strip() == "True"
 
 
-def test_changed_sources_clear_the_kernels_and_the_tests_compiled_helpers(tmp_path):
-    """A stamp of other sources: every cached kernel of the package and of tests/ (whose helpers inline the
-    package's kernels) goes, and the mark of a complete cache with them."""
+def test_changed_sources_clear_the_kernels(tmp_path):
+    """A stamp of other sources: every cached kernel of the package goes, and the mark of a complete cache with
+    them."""
     cache = tmp_path / "cache"
-    dirs = _python("import biped_envs.models as m; m.mark_kernels_compiled(); print(m.kernel_cache_dir()); "
-                   "print(m.kernel_cache_dir(m._TESTS))", cache, tmp_path).stdout.split()
-    models_dir, tests_dir = Path(dirs[0]), Path(dirs[1])
-    tests_dir.mkdir(parents=True, exist_ok=True)
-    stale = [models_dir / "walker.walker_step-247.py311.nbi", models_dir / "walker.walker_step-247.py311.1.nbc",
-             tests_dir / "test_lanes._advance-23.py311.nbi"]
+    dirs = _python("import biped_envs.models as m; m.mark_kernels_compiled(); print(m.kernel_cache_dir())", cache,
+                   tmp_path).stdout.split()
+    models_dir = Path(dirs[0])
+    stale = [models_dir / "walker.walker_step-247.py311.nbi", models_dir / "walker.walker_step-247.py311.1.nbc"]
     for path in stale:
         path.write_bytes(b"stale")
     kept = models_dir / "unrelated.txt"

@@ -3,7 +3,9 @@
 
 from __future__ import annotations
 
+import ast
 import math
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -18,9 +20,12 @@ from biped_envs.models.integrator import new_workspace
 from biped_envs.models.params import CompassGaitParams
 from biped_envs.models.trig import sincos
 from numba import njit
+from numba.core.caching import FunctionCache
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
-@njit(cache=True)
+@njit  # never cache=True in tests: see test_no_test_helper_is_cached
 def _sincos_all(x, out):
     for i in range(x.shape[0]):
         out[i, 0], out[i, 1] = sincos(x[i])
@@ -49,7 +54,7 @@ def test_sincos_of_a_non_finite_or_huge_angle_is_nan():
     assert np.allclose(out[:2], [[math.sin(1e6), math.cos(1e6)], [-math.sin(1e6), math.cos(1e6)]], rtol=0, atol=1e-16)
 
 
-@njit(cache=True)
+@njit  # never cache=True in tests: see test_no_test_helper_is_cached
 def _step_blocks(S, U, p, dt, max_substep):
     """``batch._step_rows``, counting the rows the blocks stepped side by side."""
     ws, W = new_workspace(), lanes.new_block()
@@ -126,7 +131,7 @@ def test_a_walker_that_diverges_in_a_block_is_left_to_walker_step():
     assert np.array_equal(alone, side_by_side, equal_nan=True)
 
 
-@njit(cache=True)
+@njit  # never cache=True in tests: see test_no_test_helper_is_cached
 def _readouts_both_ways(S, U, p, dt, max_substep, from_lanes, alone):
     ws, W = new_workspace(), lanes.new_block()
     for lo in range(0, S.shape[0], lanes.LANES):
@@ -144,3 +149,24 @@ def test_the_readout_from_a_block_is_the_readout_of_the_walker_bit_for_bit(recor
     _readouts_both_ways(S, U, CompassGaitParams().as_array(), 0.01, 0.01, from_lanes, alone)
     assert np.array_equal(from_lanes, alone)
     assert 0.0 < alone[:, batch.ZMP_IN_SUPPORT].mean() < 1.0  # both sides of the foot's edge occur
+
+
+_COMPILERS = {"njit", "jit", "vectorize", "guvectorize", "cfunc", "generated_jit"}
+
+
+def test_no_test_helper_is_cached():
+    """A helper compiled here links in the package's kernels; cached, it would keep their old machine code after
+    they change (numba checks only the time stamp of the helper's own file), and the package's stale-cache check
+    covers its own cache only. So no test caches what it compiles: each session compiles its helpers afresh
+    (seconds: the kernels they call come from the package's cache)."""
+    assert not isinstance(_step_blocks._cache, FunctionCache)  # what the check below looks for is what caches
+    cached = []
+    for path in sorted((ROOT / "tests").glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            name = getattr(node, "func", None)
+            name = getattr(name, "attr", getattr(name, "id", ""))
+            if isinstance(node, ast.Call) and name in _COMPILERS and any(
+                    k.arg == "cache" and not (isinstance(k.value, ast.Constant) and k.value.value is False)
+                    for k in node.keywords):
+                cached.append(f"{path.name}:{node.lineno}")
+    assert not cached, f"numba cache=... in tests: {cached}"

@@ -10,9 +10,10 @@ user install), else the user's cache directory (``~/.cache/numba/…``: a read-o
 process from any working directory finds them again.
 
 Numba checks only each kernel's own file's time stamp, so a kernel that inlines or calls one from another module
-(or a test's helper that inlines these kernels: ``tests/test_lanes.py``) would keep running stale machine code after
-that module changes. Before any kernel is imported, this package compares a hash of all its sources with the one
-the cache was built from and clears the cache of this directory, and of the checkout's ``tests/``, when they differ.
+would keep running stale machine code after that module changes. Before any kernel is imported, this package
+compares a hash of all its sources with the one the cache was built from and clears the cache of this directory when
+they differ. Nothing outside this package caches code compiled from these kernels: the tests compile their helpers
+afresh in each session (``tests/test_lanes.py::test_no_test_helper_is_cached``).
 
 Compiling every kernel from an empty cache takes minutes; ``python -m biped_envs._compile`` (which the README's
 set-up runs) does it ahead and marks the cache complete. Until it has, importing the package prints one line
@@ -29,7 +30,6 @@ from pathlib import Path
 from numba.core.caching import CacheImpl
 
 _HERE = Path(__file__).resolve().parent
-_TESTS = _HERE.parent.parent / "tests"  # a checkout's tests, whose compiled helpers inline these kernels
 _STAMP = "numba_sources.sha256"
 _COMPILED = "numba_kernels_compiled"
 
@@ -65,10 +65,8 @@ def _invalidate_stale_kernel_cache() -> bool:
     try:
         if stamp.exists() and stamp.read_text() == digest:
             return (cache / _COMPILED).exists()
-        caches = [cache] + ([kernel_cache_dir(_TESTS)] if _TESTS.is_dir() else [])
-        for directory in filter(None, caches):
-            for cached in list(directory.glob("*.nbi")) + list(directory.glob("*.nbc")):
-                cached.unlink(missing_ok=True)
+        for cached in list(cache.glob("*.nbi")) + list(cache.glob("*.nbc")):
+            cached.unlink(missing_ok=True)
         (cache / _COMPILED).unlink(missing_ok=True)
         cache.mkdir(parents=True, exist_ok=True)
         stamp.write_text(digest)
