@@ -29,7 +29,7 @@ from biped_envs.models.systems import (
     SLIP,
     ZMP_HEEL,
     ZMP_TOE,
-    guards,
+    guards_in,
 )
 
 _WORKSPACE = new_workspace()  # the walker's own scratch views (tests/test_sliding_feet.py)
@@ -49,7 +49,7 @@ def test_the_single_support_contact_guards_are_load_friction_margin_and_the_cent
     fx, fy = single_support_reaction(x, u, p)
     assert fy > 100.0 and fx != 0.0
     g = np.zeros(MAX_GUARDS)
-    guards(SINGLE_SUPPORT, x, u, p, g)
+    guards_in(SINGLE_SUPPORT, x, u, p, g, _WORKSPACE[WS_MAT:WS_MAT + 5, :5], _WORKSPACE[WS_VEC, :5])
     assert g[LIFT_OFF] == pytest.approx(fy, rel=1e-12)
     assert g[SLIP] == pytest.approx(0.6 * fy - abs(fx), rel=1e-12)
     assert g[ZMP_TOE] == pytest.approx(0.22 * fy + ankle_torque, rel=1e-12)
