@@ -7,7 +7,8 @@
     python train.py sweep sweeps/fair.yml --envs 'biped_envs/CompassGait*'     # only these envs' trials
 
 A sweep file (every key but ``envs`` and ``controllers`` optional; ``groups`` lists products that inherit the
-top-level keys, so that different envs get different rules or budgets):
+top-level keys, so that different envs get different rules or budgets; a group's ``train`` adds to the top-level
+one, key by key):
 
     out: runs/sweeps/tiny            # the sweep folder, from the current directory (default runs/sweeps/<stem>)
     envs: [biped_envs/CompassGaitWalk-v0]
@@ -60,7 +61,7 @@ from agents.plateau import PlateauStop
 
 SWEEP_KEYS = ("out", "envs", "controllers", "seeds", "budgets", "grid", "env_kwargs", "groups", "train", "episodes",
               "first_seed", "report")
-GROUP_KEYS = ("envs", "controllers", "seeds", "budgets", "grid", "env_kwargs")
+GROUP_KEYS = ("envs", "controllers", "seeds", "budgets", "grid", "env_kwargs", "train")
 TRAIN_KEYS = ("n_envs", "vec", "eval_freq", "eval_episodes", "checkpoint_freq", "plateau")  # of agents.train.train
 COLUMNS = ("trial", "env", "controller", "seed", "budget", "hyperparams", "env_kwargs", "timesteps", "resumed_from",
            "episodes", "success", "return", "train_s", "wall_s", "status", "attempts", "error", "host", "run")
@@ -79,6 +80,7 @@ class Trial:
     budget: int | None = None
     hyperparams: dict = field(default_factory=dict)  # overrides of agents/hyperparams/<algo>.yml
     env_kwargs: dict = field(default_factory=dict)
+    train: dict = field(default_factory=dict)  # agents.train.train's TRAIN_KEYS: the sweep's, then its group's
 
     @property
     def is_rule(self) -> bool:
@@ -166,6 +168,9 @@ def expand(group: dict, where: str) -> list[Trial]:
     points = [dict(zip(grid, values)) for values in
               itertools.product(*(_as_list(grid[k], f"{where}.grid.{k}") for k in grid))]
     env_kwargs = _mapping(group.get("env_kwargs") or {}, f"{where}.env_kwargs")
+    train = _mapping(group.get("train") or {}, f"{where}.train")
+    check_keys(train, TRAIN_KEYS, f"{where}.train")
+    PlateauStop.from_config(train.get("plateau"))  # a bad criterion fails here, not in every trial
     trials = []
     for env_id in envs:
         if env_id not in gym.registry:
@@ -193,7 +198,7 @@ def expand(group: dict, where: str) -> list[Trial]:
                                      f"known: {sorted(known)}")
             for seed, budget, point in itertools.product(seeds, budgets, points):
                 trials.append(Trial(trial_id(env_id, controller, seed, budget, point, env_kwargs), env_id,
-                                    controller, seed, budget, point, env_kwargs))
+                                    controller, seed, budget, point, env_kwargs, train))
     return trials
 
 
@@ -205,16 +210,17 @@ def load_sweep(path: Path | str) -> Sweep:
     defaults = {key: spec[key] for key in GROUP_KEYS if key in spec}
     groups = _as_list(spec["groups"], "groups") if "groups" in spec else [{}]
     trials = []
+    top_train = _mapping(spec.get("train") or {}, "train")
     for index, group in enumerate(groups):
         check_keys(group, GROUP_KEYS, f"groups[{index}]")
-        trials += expand({**defaults, **group}, f"groups[{index}]" if "groups" in spec else str(path))
+        group_train = _mapping(group.get("train") or {}, f"groups[{index}].train")
+        trials += expand({**defaults, **group, "train": {**top_train, **group_train}},
+                         f"groups[{index}]" if "groups" in spec else str(path))
     ids = [t.id for t in trials]
     repeated = sorted({i for i in ids if ids.count(i) > 1})
     if repeated:
         raise ValueError(f"groups: trials {repeated} appear more than once")
-    train_kwargs = spec.get("train") or {}
-    check_keys(train_kwargs, TRAIN_KEYS, "train")
-    PlateauStop.from_config(train_kwargs.get("plateau"))  # a bad criterion fails here, not in every trial
+    train_kwargs = top_train
     report = _mapping(spec["report"], "report") if "report" in spec else None
     return Sweep(path=path, out=Path(spec.get("out", Path("runs/sweeps") / path.stem)).resolve(), trials=trials,
                  episodes=_count(spec.get("episodes", 50), "episodes", 1),
@@ -470,7 +476,7 @@ def run_sweep(sweep: Sweep, backend: str = "local", address: str | None = None, 
             while pending and len(running) < runner.slots:
                 trial, attempt, error = pending.popleft()
                 running[runner.submit(trial, sweep.folder(trial), sweep.episodes, sweep.first_seed,
-                                      sweep.train_kwargs, attempt, error)] = (trial, attempt, time.time())
+                                      trial.train, attempt, error)] = (trial, attempt, time.time())
                 log(f"start {trial.id}" + (f" (attempt {attempt})" if attempt > 1 else ""))
             for handle in runner.wait(list(running), poll):
                 trial, attempt, started = running.pop(handle)

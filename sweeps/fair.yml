@@ -17,9 +17,12 @@ groups:
            biped_envs/CompassWalkerRecover-v1]
     controllers: [rule:thesis, rule:virtual_gravity, ppo, residual_ppo, bc_ppo]
     budgets: [2.0e+6]
+  # Starting from rest is the hard exploration problem (issue 14: PPO needs millions of steps to find the push-off):
+  # the Start learners run to their budget unless their success is perfect.
   - envs: [biped_envs/CompassGaitStart-v1]
     controllers: [rule:thesis, rule:ankle_push_off, ppo, residual_ppo, bc_ppo]
     budgets: [2.0e+6]
+    train: {plateau: {min_timesteps: 2.0e+6}}
   - envs: [biped_envs/FootedWalkerWalk-v1, biped_envs/FootedWalkerRecover-v1, biped_envs/KneeWalkerWalk-v1,
            biped_envs/KneeWalkerRecover-v1, biped_envs/TorsoWalkerWalk-v1, biped_envs/TorsoWalkerRecover-v1]
     controllers: [rule:thesis, rule:virtual_gravity, ppo, residual_ppo, bc_ppo]
@@ -27,6 +30,7 @@ groups:
   - envs: [biped_envs/FootedWalkerStart-v1, biped_envs/KneeWalkerStart-v1, biped_envs/TorsoWalkerStart-v1]
     controllers: [rule:thesis, rule:ankle_push_off, ppo, residual_ppo, bc_ppo]
     budgets: [2.0e+6]
+    train: {plateau: {min_timesteps: 2.0e+6}}
 report:
   out: docs/results_v1
   keep: trained_agents

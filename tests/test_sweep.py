@@ -50,6 +50,16 @@ def test_load_sweep_expands_learners_over_seeds_budgets_and_grid_and_rules_once(
     assert sweep.out == (tmp_path / "out").resolve()
 
 
+def test_a_group_s_train_settings_add_to_the_sweep_s_key_by_key(tmp_path):
+    top = {"eval_freq": 1000, "plateau": {"min_timesteps": 100}}
+    groups = [{"envs": [ENV], "controllers": ["ppo"], "budgets": [10]},
+              {"envs": ["biped_envs/CompassGaitStart-v0"], "controllers": ["ppo"], "budgets": [10],
+               "train": {"plateau": {"min_timesteps": 10}, "n_envs": 2}}]
+    walk, start = load_sweep(write_sweep(tmp_path, train=top, groups=groups)).trials
+    assert walk.train == top
+    assert start.train == {"eval_freq": 1000, "plateau": {"min_timesteps": 10}, "n_envs": 2}
+
+
 @pytest.mark.parametrize("spec, message", [
     ({"envs": [ENV], "controllers": ["ppo"], "budgets": [10], "sedes": [0]}, "unknown keys"),
     ({"envs": [ENV], "controllers": ["sac"], "budgets": [10]}, "controllers"),
@@ -59,6 +69,9 @@ def test_load_sweep_expands_learners_over_seeds_budgets_and_grid_and_rules_once(
     ({"envs": ["biped_envs/Nope-v0"], "controllers": ["rule:thesis"]}, "unknown env"),
     ({"envs": [ENV], "controllers": ["ppo"], "budgets": [10], "grid": {"learning_rat": [1e-3]}}, "grid"),
     ({"envs": [ENV], "controllers": ["ppo"], "budgets": [10], "train": {"timesteps": 5}}, "train"),
+    ({"envs": [ENV], "controllers": ["ppo"], "budgets": [10], "train": {"plateau": {"patience": 0}}}, "patience"),
+    ({"groups": [{"envs": [ENV], "controllers": ["ppo"], "budgets": [10], "train": {"vecc": "dummy"}}]},
+     r"groups\[0\].train"),
 ])
 def test_load_sweep_rejects_bad_files_naming_the_key(tmp_path, spec, message):
     with pytest.raises(ValueError, match=message):
