@@ -4,9 +4,11 @@
     python train.py sweep sweeps/results.yml --max-concurrent 1                # one trial at a time
     python train.py sweep sweeps/results.yml --backend ray                     # a single-node Ray started for it
     python train.py sweep sweeps/results.yml --backend ray --address auto      # the Ray cluster of this node
+    python train.py sweep sweeps/fair.yml --envs 'biped_envs/CompassGait*'     # only these envs' trials
 
 A sweep file (every key but ``envs`` and ``controllers`` optional; ``groups`` lists products that inherit the
-top-level keys, so that different envs get different rules or budgets):
+top-level keys, so that different envs get different rules or budgets; a group's ``train`` adds to the top-level
+one, key by key):
 
     out: runs/sweeps/tiny            # the sweep folder, from the current directory (default runs/sweeps/<stem>)
     envs: [biped_envs/CompassGaitWalk-v0]
@@ -15,7 +17,8 @@ top-level keys, so that different envs get different rules or budgets):
     budgets: [2048, 1.0e+5]          # timesteps of the learners
     grid: {learning_rate: [3.0e-4, 1.0e-4]}   # hyperparameters of the learners over agents/hyperparams/<algo>.yml
     env_kwargs: {}                   # passed to gym.make, in training and evaluation
-    train: {eval_freq: 20000, eval_episodes: 10, checkpoint_freq: 50000, n_envs: 8, vec: dummy}
+    train: {eval_freq: 20000, eval_episodes: 10, checkpoint_freq: 50000, n_envs: 8, vec: dummy,
+            plateau: {min_timesteps: 2.0e+5, patience: 10}}   # optional: stop a learner at its plateau
     episodes: 50                     # evaluation episodes of each trial, on env seeds first_seed ...
     first_seed: 10000
     report: {...}                    # optional: agents.experiment builds its report from the finished trials
@@ -25,14 +28,16 @@ trial per env (seeds, budgets and the grid concern learners). Each trial has a f
 learner's is train.py's run folder (config, checkpoints, ``tb/``...), so ``tensorboard --logdir <out>`` shows every
 trial; ``attempt.json`` names the process running it; ``result.json``, written atomically last, marks it finished.
 A trial that raises or whose process dies is reported and retried once, resuming from its latest checkpoint;
-running the sweep again skips the finished trials and resumes the others. ``<out>/results.csv`` has one row per
-finished or failed trial, rewritten atomically as each finishes.
+running the sweep again skips the finished trials and resumes the others. Rules run first, then the learners seed
+by seed, so that a sweep stopped part-way has every cell with its first seeds. ``<out>/results.csv`` has one row per
+finished or failed trial, rewritten atomically as each finishes; the report is built once every trial has finished.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import fnmatch
 import hashlib
 import itertools
 import json
@@ -52,10 +57,12 @@ from pathlib import Path
 
 import yaml
 
+from agents.plateau import PlateauStop
+
 SWEEP_KEYS = ("out", "envs", "controllers", "seeds", "budgets", "grid", "env_kwargs", "groups", "train", "episodes",
               "first_seed", "report")
-GROUP_KEYS = ("envs", "controllers", "seeds", "budgets", "grid", "env_kwargs")
-TRAIN_KEYS = ("n_envs", "vec", "eval_freq", "eval_episodes", "checkpoint_freq")  # of agents.train.train
+GROUP_KEYS = ("envs", "controllers", "seeds", "budgets", "grid", "env_kwargs", "train")
+TRAIN_KEYS = ("n_envs", "vec", "eval_freq", "eval_episodes", "checkpoint_freq", "plateau")  # of agents.train.train
 COLUMNS = ("trial", "env", "controller", "seed", "budget", "hyperparams", "env_kwargs", "timesteps", "resumed_from",
            "episodes", "success", "return", "train_s", "wall_s", "status", "attempts", "error", "host", "run")
 RETRIES = 1  # a failed trial runs once more before the sweep reports it failed
@@ -73,6 +80,7 @@ class Trial:
     budget: int | None = None
     hyperparams: dict = field(default_factory=dict)  # overrides of agents/hyperparams/<algo>.yml
     env_kwargs: dict = field(default_factory=dict)
+    train: dict = field(default_factory=dict)  # agents.train.train's TRAIN_KEYS: the sweep's, then its group's
 
     @property
     def is_rule(self) -> bool:
@@ -160,6 +168,9 @@ def expand(group: dict, where: str) -> list[Trial]:
     points = [dict(zip(grid, values)) for values in
               itertools.product(*(_as_list(grid[k], f"{where}.grid.{k}") for k in grid))]
     env_kwargs = _mapping(group.get("env_kwargs") or {}, f"{where}.env_kwargs")
+    train = _mapping(group.get("train") or {}, f"{where}.train")
+    check_keys(train, TRAIN_KEYS, f"{where}.train")
+    PlateauStop.from_config(train.get("plateau"))  # a bad criterion fails here, not in every trial
     trials = []
     for env_id in envs:
         if env_id not in gym.registry:
@@ -187,7 +198,7 @@ def expand(group: dict, where: str) -> list[Trial]:
                                      f"known: {sorted(known)}")
             for seed, budget, point in itertools.product(seeds, budgets, points):
                 trials.append(Trial(trial_id(env_id, controller, seed, budget, point, env_kwargs), env_id,
-                                    controller, seed, budget, point, env_kwargs))
+                                    controller, seed, budget, point, env_kwargs, train))
     return trials
 
 
@@ -199,15 +210,17 @@ def load_sweep(path: Path | str) -> Sweep:
     defaults = {key: spec[key] for key in GROUP_KEYS if key in spec}
     groups = _as_list(spec["groups"], "groups") if "groups" in spec else [{}]
     trials = []
+    top_train = _mapping(spec.get("train") or {}, "train")
     for index, group in enumerate(groups):
         check_keys(group, GROUP_KEYS, f"groups[{index}]")
-        trials += expand({**defaults, **group}, f"groups[{index}]" if "groups" in spec else str(path))
+        group_train = _mapping(group.get("train") or {}, f"groups[{index}].train")
+        trials += expand({**defaults, **group, "train": {**top_train, **group_train}},
+                         f"groups[{index}]" if "groups" in spec else str(path))
     ids = [t.id for t in trials]
     repeated = sorted({i for i in ids if ids.count(i) > 1})
     if repeated:
         raise ValueError(f"groups: trials {repeated} appear more than once")
-    train_kwargs = spec.get("train") or {}
-    check_keys(train_kwargs, TRAIN_KEYS, "train")
+    train_kwargs = top_train
     report = _mapping(spec["report"], "report") if "report" in spec else None
     return Sweep(path=path, out=Path(spec.get("out", Path("runs/sweeps") / path.stem)).resolve(), trials=trials,
                  episodes=_count(spec.get("episodes", 50), "episodes", 1),
@@ -437,15 +450,22 @@ def _progress(sweep: Sweep, trial: Trial) -> str | None:
 
 
 def run_sweep(sweep: Sweep, backend: str = "local", address: str | None = None, max_concurrent: int | None = None,
-              poll: float = POLL_SECONDS, report: bool = True, log=print) -> list[dict]:
-    """Run the sweep's unfinished trials on ``backend``; returns the rows of ``results.csv``."""
+              poll: float = POLL_SECONDS, report: bool = True, log=print, envs: str | None = None) -> list[dict]:
+    """Run the sweep's unfinished trials on ``backend`` (only those whose env ID matches the glob ``envs``, if
+    given); returns the rows of ``results.csv``."""
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {list(BACKENDS)}, got {backend!r}")
     if max_concurrent is not None and max_concurrent < 1:
         raise ValueError(f"max_concurrent must be >= 1, got {max_concurrent}")
     finished = {t.id for t in sweep.trials if (sweep.folder(t) / "result.json").exists()}
-    pending = deque((t, 1, "") for t in sweep.trials if t.id not in finished)
-    log(f"{sweep.path}: {len(sweep.trials)} trials, {len(finished)} finished earlier, {len(pending)} to run; "
+    # Rules first, then the learners seed by seed: a sweep stopped part-way has every cell with its first seeds.
+    order = sorted((t for t in sweep.trials if envs is None or fnmatch.fnmatchcase(t.env_id, envs)),
+                   key=lambda t: (not t.is_rule, t.seed or 0))
+    if not order:
+        raise ValueError(f"envs: no trial of {sweep.path} has an env ID matching {envs!r}")
+    pending = deque((t, 1, "") for t in order if t.id not in finished)
+    log(f"{sweep.path}: {len(order)} trials, {len(finished & {t.id for t in order})} finished earlier, "
+        f"{len(pending)} to run; "
         f"folder {sweep.out}")
     write_table(sweep)
     runner = RayBackend(address, max_concurrent) if backend == "ray" else LocalBackend(max_concurrent)
@@ -456,7 +476,7 @@ def run_sweep(sweep: Sweep, backend: str = "local", address: str | None = None, 
             while pending and len(running) < runner.slots:
                 trial, attempt, error = pending.popleft()
                 running[runner.submit(trial, sweep.folder(trial), sweep.episodes, sweep.first_seed,
-                                      sweep.train_kwargs, attempt, error)] = (trial, attempt, time.time())
+                                      trial.train, attempt, error)] = (trial, attempt, time.time())
                 log(f"start {trial.id}" + (f" (attempt {attempt})" if attempt > 1 else ""))
             for handle in runner.wait(list(running), poll):
                 trial, attempt, started = running.pop(handle)
@@ -487,7 +507,7 @@ def run_sweep(sweep: Sweep, backend: str = "local", address: str | None = None, 
     rows = read_results(sweep)
     failed = [r["trial"] for r in rows if r["status"] != "ok"]
     log(f"results: {sweep.out / 'results.csv'}" + (f"; failed (no report): {failed}" if failed else ""))
-    if report and sweep.report is not None and not failed:
+    if report and sweep.report is not None and not failed and len(rows) == len(sweep.trials):
         from agents.experiment import build_report
 
         build_report(sweep, f"python train.py sweep {sweep.path}")
@@ -503,12 +523,18 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--max-concurrent", type=int, default=None,
                         help="trials at a time (default: the cores, or the Ray cluster's CPUs)")
     parser.add_argument("--no-report", action="store_true", help="skip the sweep file's report")
+    parser.add_argument("--envs", default=None, metavar="GLOB",
+                        help="run only the trials whose env ID matches, e.g. 'biped_envs/CompassGait*'")
     args = parser.parse_args(argv)
     if args.max_concurrent is not None and args.max_concurrent < 1:
         parser.error("--max-concurrent must be >= 1")
     if args.address and args.backend != "ray":
         parser.error("--address needs --backend ray")
-    run_sweep(load_sweep(args.file), args.backend, args.address, args.max_concurrent, report=not args.no_report)
+    try:
+        run_sweep(load_sweep(args.file), args.backend, args.address, args.max_concurrent, report=not args.no_report,
+                  envs=args.envs)
+    except ValueError as error:
+        parser.error(str(error))
 
 
 if __name__ == "__main__":
