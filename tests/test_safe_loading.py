@@ -57,7 +57,8 @@ def rewrite_zip(path: Path, replace: dict[str, bytes]) -> None:
 
 
 def test_shipped_agents_hold_no_pickles_and_all_load():
-    assert len(AGENTS) == 18 and not list((ROOT / "trained_agents").rglob("*.pkl"))
+    assert len([a for a in AGENTS if "-v0_seed" in a.name]) == 18  # docs/results' agents; -v1 ones beside them
+    assert not list((ROOT / "trained_agents").rglob("*.pkl"))
     for folder in AGENTS:
         with zipfile.ZipFile(folder / "model.zip") as archive:
             assert ":serialized:" not in archive.read("data").decode(), folder.name
