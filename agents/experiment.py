@@ -145,7 +145,7 @@ def build_report(sweep: Sweep, command: str, kept: bool = False, envs: str | Non
                      env_kwargs=kwargs, push_forces=report.get("push_forces") if "Recover" in env_id else None)
             timings.setdefault(env_id, {})["evaluate"] = time.time() - started
             print(f"{env_id}: evaluated in {time.time() - started:.0f} s", flush=True)
-        if task_name(env_id) in STEP_MAP_TASKS:
+        if task_name(env_id).split("-v")[0] in STEP_MAP_TASKS:  # the task in any version
             started = time.time()
             write_step_maps(out / task_name(env_id), env_id, policies, kwargs)
             timings.setdefault(env_id, {})["step_maps"] = time.time() - started
@@ -196,7 +196,8 @@ def write_summary(out: Path, command: str, env_ids: list[str]) -> Path:
             total = training_seconds(Path(row["run_path"]))
             total = "–" if total is None else f"{total:.0f}"
             levelled = {"True": "yes", "False": "no"}.get(row.get("plateaued", ""), "–")
-            reach_lines.append(f"| {folder.name} | {Path(row['run_path']).name} | {float(row['target']):.2f} | "
+            run = Path(row["run_path"])
+            reach_lines.append(f"| {folder.name} | {run.parent.name}/{run.name} | {float(row['target']):.2f} | "
                                f"{steps} | {wall} | {float(row['budget_timesteps']):.0f} | {levelled} | {total} |")
         for row in _read_csv(folder / "step_maps.csv"):
             step_map_lines.append(step_map_line(folder.name, row))

@@ -131,7 +131,9 @@ def still_walking(env_id: str, policy, starts: np.ndarray, control_steps: int, f
     whether the walker under ``policy`` is still walking after ``control_steps`` control steps (no fall, a heel
     strike met), and, with ``target``, back within 1e-2 of it (``analysis.basin_of_attraction``)."""
     if forces is not None:
-        env_kwargs["task"] = SectionPushTask(forces=np.asarray(forces, dtype=float), duration=duration)
+        # The ID's own task settings (a -v1's reward_version) go on the task that replaces its task.
+        settings = {k: v for k, v in gym.spec(env_id).kwargs.items() if k == "reward_version"}
+        env_kwargs["task"] = SectionPushTask(forces=np.asarray(forces, dtype=float), duration=duration, **settings)
     envs = gym.make_vec(env_id, num_envs=len(starts), max_episode_steps=control_steps + 1, **env_kwargs)
     try:
         z_star = np.zeros(3) if target is None else target

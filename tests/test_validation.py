@@ -250,3 +250,12 @@ def test_the_mujoco_walker_ends_on_the_step_that_diverges():
 def test_the_foot_contact_is_one_of_the_named_models(value):
     with pytest.raises(ValueError, match="foot_contact must be one of"):
         gym.make("biped_envs/CompassGaitWalk-v1", foot_contact=value)
+
+
+@pytest.mark.parametrize("env_id", ["biped_envs/CompassGaitWalk-v1", "biped_envs/FootedWalkerWalk-v1"])
+def test_a_task_instance_takes_the_id_s_settings_only_when_it_holds_them(env_id):
+    from biped_envs.tasks import WalkTask
+
+    gym.make(env_id, task=WalkTask(reward_version=1)).close()  # -v1 registers reward_version=1: the same
+    with pytest.raises(ValueError, match=r"\['reward_version'\] given with a Task instance that holds other"):
+        gym.make(env_id, task=WalkTask(reward_version=0))

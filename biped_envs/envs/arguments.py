@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from biped_envs.models.params import check_integer
-from biped_envs.tasks import TASKS
+from biped_envs.tasks import TASKS, Task
 
 #: Task fields that are not parameters: the name, the slope the env's ``slope`` sets, the weight the env sets.
 _TASK_INTERNAL = ("name", "default_slope", "weight_length")
@@ -51,6 +51,17 @@ def check_task_kwargs(env_class: type, task, task_kwargs: dict) -> None:
     if unknown:
         raise TypeError(f"{env_class.__name__} got unexpected keyword argument(s) {unknown}; it accepts "
                         f"{list(env_parameters(env_class))} and, for task {task!r}, {list(known)}")
+
+
+def check_task_instance_kwargs(task, task_kwargs: dict) -> None:
+    """With a ``Task`` instance, ``task_kwargs`` may only repeat what the task already holds (an ID's registered
+    ``reward_version`` with a task built for it); any other value belongs on the task itself."""
+    if not isinstance(task, Task):
+        return
+    differing = sorted(k for k, v in task_kwargs.items() if getattr(task, k, object()) != v)
+    if differing:
+        raise ValueError(f"task_kwargs {differing} given with a Task instance that holds other values: set them "
+                         "on the task")
 
 
 def check_image_size(width, height) -> tuple[int, int]:

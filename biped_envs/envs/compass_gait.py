@@ -14,7 +14,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from biped_envs.envs.arguments import check_image_size, check_task_kwargs, checked_action, rate_limit
+from biped_envs.envs.arguments import (check_image_size, check_task_instance_kwargs, check_task_kwargs, checked_action,
+                                       rate_limit)
 from biped_envs.envs.rendering import SCREEN_HEIGHT, SCREEN_WIDTH, WalkerRenderer
 from biped_envs.models import walker as wk
 from biped_envs.models import batch as bt
@@ -327,8 +328,7 @@ class CompassGaitEnv(gym.Env):
                  width: int = SCREEN_WIDTH, height: int = SCREEN_HEIGHT, **task_kwargs: Any) -> None:
         check_task_kwargs(type(self), task, task_kwargs)
         self.task = task if isinstance(task, Task) else make_task(task, **task_kwargs)
-        if isinstance(task, Task) and task_kwargs:
-            raise ValueError(f"task_kwargs {sorted(task_kwargs)} given with a Task instance: set them on the task")
+        check_task_instance_kwargs(task, task_kwargs)
         slope = self.task.default_slope if slope is None else slope
         self.params = CompassGaitParams(hip_mass=hip_mass, leg_mass=leg_mass, leg_length=leg_length,
                                         leg_com=leg_com, gravity=gravity, slope=slope, foot_length=foot_length,

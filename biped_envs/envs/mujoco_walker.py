@@ -17,7 +17,8 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.envs.mujoco import MujocoEnv
 
-from biped_envs.envs.arguments import check_image_size, check_task_kwargs, checked_action, rate_limit
+from biped_envs.envs.arguments import (check_image_size, check_task_instance_kwargs, check_task_kwargs, checked_action,
+                                       rate_limit)
 from biped_envs.models.params import CompassGaitParams, check_range
 from biped_envs.models.systems import TOE_SLIP_MIN_LOAD
 from biped_envs.mujoco import MujocoWalker, make_params
@@ -209,8 +210,7 @@ class MujocoWalkerEnv(MujocoEnv):
         check_task_kwargs(type(self), task, task_kwargs)
         width, height = check_image_size(width, height)
         self.task = task if isinstance(task, Task) else make_task(task, **task_kwargs)
-        if isinstance(task, Task) and task_kwargs:
-            raise ValueError(f"task_kwargs {sorted(task_kwargs)} given with a Task instance: set them on the task")
+        check_task_instance_kwargs(task, task_kwargs)
         if walker == "compass" and self.task.name in TASKS_NEEDING_FEET:
             raise ValueError(f"task {self.task.name!r} needs feet to stand on: use walker='footed', 'knee' or "
                              "'torso'")
