@@ -1,0 +1,42 @@
+env_id: biped_envs/CompassGaitWalk-v1
+algo: residual_ppo
+seed: 1
+env_kwargs: {}
+n_envs: 8
+timesteps: 2000000
+vec: dummy
+hyperparams:
+  policy: MlpPolicy
+  n_envs: 8
+  n_timesteps: 1000000.0
+  normalize: true
+  residual:
+    rule: thesis
+    scale: 0.5
+    observe_rule_action: true
+  n_steps: 256
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: 0.0001
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  policy_kwargs:
+    net_arch:
+    - 64
+    - 64
+    log_std_init: -2.5
+plateau:
+  min_timesteps: 500000
+  patience: 10
+  window: 3
+  tolerance: 0.05
+versions:
+  biped_envs: 0.1.0
+  stable_baselines3: 2.9.2
+  torch: 2.13.0+cpu
+  gymnasium: 1.4.0
+  python: 3.11.7
