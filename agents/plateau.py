@@ -15,6 +15,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from biped_envs.models.params import check_integer, check_range
+
 KEYS = ("min_timesteps", "patience", "window", "tolerance")
 
 
@@ -26,15 +28,10 @@ class PlateauStop:
     tolerance: float = 0.05
 
     def __post_init__(self) -> None:
-        for name in ("min_timesteps", "patience", "window"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not float(value).is_integer() or value < (0 if name == "min_timesteps"
-                                                                                   else 1):
-                raise ValueError(f"plateau.{name} must be a whole number >= {0 if name == 'min_timesteps' else 1}, "
-                                 f"got {value!r}")
-            object.__setattr__(self, name, int(value))
-        if not 0.0 <= float(self.tolerance) < 1.0:
-            raise ValueError(f"plateau.tolerance must be in [0, 1), got {self.tolerance!r}")
+        for name, low in (("min_timesteps", 0), ("patience", 1), ("window", 1)):
+            object.__setattr__(self, name, check_integer(f"plateau.{name}", getattr(self, name), low))
+        object.__setattr__(self, "tolerance", check_range("plateau.tolerance", self.tolerance, 0.0, 1.0,
+                                                          high_open=True))
 
     @classmethod
     def from_config(cls, config) -> PlateauStop | None:

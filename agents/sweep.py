@@ -100,7 +100,6 @@ class Sweep:
     trials: list[Trial]
     episodes: int = 50
     first_seed: int = 10_000
-    train_kwargs: dict = field(default_factory=dict)
     report: dict | None = None
 
     def folder(self, trial: Trial) -> Path:
@@ -220,11 +219,10 @@ def load_sweep(path: Path | str) -> Sweep:
     repeated = sorted({i for i in ids if ids.count(i) > 1})
     if repeated:
         raise ValueError(f"groups: trials {repeated} appear more than once")
-    train_kwargs = top_train
     report = _mapping(spec["report"], "report") if "report" in spec else None
     return Sweep(path=path, out=Path(spec.get("out", Path("runs/sweeps") / path.stem)).resolve(), trials=trials,
                  episodes=_count(spec.get("episodes", 50), "episodes", 1),
-                 first_seed=_count(spec.get("first_seed", 10_000), "first_seed", 0), train_kwargs=train_kwargs,
+                 first_seed=_count(spec.get("first_seed", 10_000), "first_seed", 0),
                  report=report)
 
 
