@@ -22,6 +22,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from biped_envs.envs.arguments import check_autoreset_mode, env_seeds, reset_rows
 from biped_envs.envs.mujoco_walker import MujocoWalkerEnv
 from biped_envs.models.params import check_integer
 
@@ -64,13 +65,11 @@ class MujocoWalkerVectorEnv(VectorEnv):
         num_envs = check_integer("num_envs", num_envs, 1)
         if max_episode_steps is not None:
             max_episode_steps = check_integer("max_episode_steps", max_episode_steps, 1)
-        modes = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
-        if autoreset_mode not in modes and autoreset_mode not in [m.value for m in modes]:
-            raise ValueError(f"autoreset_mode must be one of {[m.value for m in modes]}, got {autoreset_mode!r}")
+        autoreset_mode = check_autoreset_mode(autoreset_mode)
         if render_mode is not None:
             raise ValueError("MujocoWalkerVectorEnv does not render: render a single env from gym.make, "
                              f"got render_mode={render_mode!r}")
-        self.autoreset_mode = AutoresetMode(autoreset_mode)
+        self.autoreset_mode = autoreset_mode
         self.envs = [MujocoWalkerEnv(**env_kwargs) for _ in range(num_envs)]
         self.num_envs = num_envs
         self.max_episode_steps = max_episode_steps
@@ -88,15 +87,12 @@ class MujocoWalkerVectorEnv(VectorEnv):
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
         n = self.num_envs
+        seeds = env_seeds(seed, n)
         if seed is None or isinstance(seed, (int, np.integer)):
-            super().reset(seed=None if seed is None else int(seed))
-            seeds = [None if seed is None else int(seed) + i for i in range(n)]
-        else:
-            seeds = list(seed)
-            if len(seeds) != n:
-                raise ValueError(f"seed as a list must have num_envs={n} entries, got {len(seeds)}")
+            super().reset(seed=seeds[0])
         options = dict(options or {})
-        envs = self._envs_to_reset(options.pop("reset_mask", None))
+        envs = reset_rows(options.pop("reset_mask", None), n, self._has_reset).tolist()
+        self._has_reset = True
         init_states = self._init_states(options.get("init_state"))
         infos: dict[str, Any] = {}
         for i in envs:
@@ -191,16 +187,3 @@ class MujocoWalkerVectorEnv(VectorEnv):
             raise ValueError(f"options['init_state'] must be one gait state (4,) or one per env ({self.num_envs}, 4), "
                              f"got shape {states.shape}")
         return states
-
-    def _envs_to_reset(self, reset_mask) -> list[int]:
-        if reset_mask is None:
-            self._has_reset = True
-            return list(range(self.num_envs))
-        mask = np.asarray(reset_mask)
-        if mask.shape != (self.num_envs,) or mask.dtype != np.bool_ or not mask.any():
-            raise ValueError(f"options['reset_mask'] must be a boolean array of shape ({self.num_envs},) with at "
-                             f"least one True, got {reset_mask!r}")
-        if not self._has_reset:
-            raise RuntimeError("call reset() without a reset_mask first")
-        return np.flatnonzero(mask).tolist()
-

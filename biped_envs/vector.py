@@ -25,7 +25,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from biped_envs.envs.arguments import checked_action
+from biped_envs.envs.arguments import check_autoreset_mode, checked_action, env_seeds, reset_rows
 from biped_envs.envs.compass_gait import (
     _FALL_REASONS,
     FOOT_INFO,
@@ -106,10 +106,7 @@ class CompassGaitVectorEnv(VectorEnv):
         _check_memory(num_envs)
         if max_episode_steps is not None:
             max_episode_steps = check_integer("max_episode_steps", max_episode_steps, 1)
-        modes = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
-        if autoreset_mode not in modes and autoreset_mode not in [m.value for m in modes]:
-            raise ValueError(f"autoreset_mode must be one of {[m.value for m in modes]}, got {autoreset_mode!r}")
-        self.autoreset_mode = AutoresetMode(autoreset_mode)
+        self.autoreset_mode = check_autoreset_mode(autoreset_mode)
         if render_mode is not None:
             raise ValueError("CompassGaitVectorEnv does not render: render a single env from gym.make, "
                              f"got render_mode={render_mode!r}")
@@ -156,15 +153,12 @@ class CompassGaitVectorEnv(VectorEnv):
     # --- Gymnasium API ----------------------------------------------------------------------------------------
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
         n = self.num_envs
+        seeds = env_seeds(seed, n)
         if seed is None or isinstance(seed, (int, np.integer)):
-            super().reset(seed=None if seed is None else int(seed))
-            seeds = [None if seed is None else int(seed) + i for i in range(n)]
-        else:
-            seeds = list(seed)
-            if len(seeds) != n:
-                raise ValueError(f"seed as a list must have num_envs={n} entries, got {len(seeds)}")
+            super().reset(seed=seeds[0])
         options = dict(options or {})
-        envs = self._reset_envs_from_mask(options.pop("reset_mask", None))
+        envs = reset_rows(options.pop("reset_mask", None), n, self._has_reset)
+        self._has_reset = True
         init_state = options.get("init_state")
         for i in envs:
             if seeds[i] is not None or self._rngs[i] is None:
@@ -261,18 +255,6 @@ class CompassGaitVectorEnv(VectorEnv):
     def states(self) -> np.ndarray:
         """The complete walker arrays ``(num_envs, N_WALKER)`` (see ``biped_envs.models.walker``), a copy."""
         return self._states.copy()
-
-    def _reset_envs_from_mask(self, reset_mask) -> np.ndarray:
-        if reset_mask is None:
-            self._has_reset = True
-            return np.arange(self.num_envs)
-        mask = np.asarray(reset_mask)
-        if mask.shape != (self.num_envs,) or mask.dtype != np.bool_ or not mask.any():
-            raise ValueError(f"options['reset_mask'] must be a boolean array of shape ({self.num_envs},) with at "
-                             f"least one True, got {reset_mask!r}")
-        if not self._has_reset:
-            raise RuntimeError("call reset() without a reset_mask first")
-        return np.flatnonzero(mask)
 
     def _validated_init_states(self, init_state, envs: np.ndarray) -> np.ndarray:
         """``init_state`` (``(4,)`` for all, or ``(num_envs, 4)``) as the rows of ``envs``, validated as the single

@@ -3,8 +3,9 @@
 Every env validates its numbers with ``biped_envs.models.params`` (``check_range``, ``check_integer``,
 ``check_pair``: real numbers only, a ``ValueError`` naming the parameter and its range); this module adds what is
 common to the env classes: the names each family accepts (``env_parameters``, ``task_parameters``, which
-``docs/kwargs.md`` lists: ``python scripts/kwargs_doc.py``), the action check (``checked_action``), the image size
-and the bound on the rates of a state that is still a solution of the dynamics (``rate_limit``).
+``docs/kwargs.md`` lists: ``python scripts/kwargs_doc.py``), the action check (``checked_action``), the image size,
+the bound on the rates of a state that is still a solution of the dynamics (``rate_limit``), and the batched envs'
+autoreset mode, seeds and reset mask (``check_autoreset_mode``, ``env_seeds``, ``reset_rows``).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import inspect
 import math
 
 import numpy as np
+from gymnasium.vector import AutoresetMode
 
 from biped_envs.models.params import check_integer
 from biped_envs.tasks import TASKS, Task
@@ -62,6 +64,39 @@ def check_task_instance_kwargs(task, task_kwargs: dict) -> None:
     if differing:
         raise ValueError(f"task_kwargs {differing} given with a Task instance that holds other values: set them "
                          "on the task")
+
+
+def check_autoreset_mode(autoreset_mode) -> AutoresetMode:
+    """A batched env's ``autoreset_mode`` (an ``AutoresetMode`` or its value): next-step or same-step."""
+    modes = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
+    if autoreset_mode not in modes and autoreset_mode not in [m.value for m in modes]:
+        raise ValueError(f"autoreset_mode must be one of {[m.value for m in modes]}, got {autoreset_mode!r}")
+    return AutoresetMode(autoreset_mode)
+
+
+def env_seeds(seed, num_envs: int) -> list:
+    """The seed of each env of a batch from ``reset``'s ``seed``: ``s + i`` for a number ``s`` (as
+    ``SyncVectorEnv`` seeds its ``gym.make`` envs), a list as it is (one per env), ``None`` for each of ``None``."""
+    if seed is None or isinstance(seed, (int, np.integer)):
+        return [None if seed is None else int(seed) + i for i in range(num_envs)]
+    seeds = list(seed)
+    if len(seeds) != num_envs:
+        raise ValueError(f"seed as a list must have num_envs={num_envs} entries, got {len(seeds)}")
+    return seeds
+
+
+def reset_rows(reset_mask, num_envs: int, has_reset: bool) -> np.ndarray:
+    """The envs a batched ``reset`` restarts: all without ``options["reset_mask"]``, else the mask's (a boolean
+    array of ``num_envs`` with one True at least, after a first reset of all)."""
+    if reset_mask is None:
+        return np.arange(num_envs)
+    mask = np.asarray(reset_mask)
+    if mask.shape != (num_envs,) or mask.dtype != np.bool_ or not mask.any():
+        raise ValueError(f"options['reset_mask'] must be a boolean array of shape ({num_envs},) with at "
+                         f"least one True, got {reset_mask!r}")
+    if not has_reset:
+        raise RuntimeError("call reset() without a reset_mask first")
+    return np.flatnonzero(mask)
 
 
 def check_image_size(width, height) -> tuple[int, int]:
