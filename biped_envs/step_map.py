@@ -25,7 +25,7 @@ heel strike", ``z = (θ_st, θ̇_st, θ̇_sw)`` with ``θ_sw = −θ_st`` (``bip
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import gymnasium as gym
 import numpy as np
@@ -132,7 +132,8 @@ def still_walking(env_id: str, policy, starts: np.ndarray, control_steps: int, f
     strike met), and, with ``target``, back within 1e-2 of it (``analysis.basin_of_attraction``)."""
     if forces is not None:
         # The ID's own task settings (a -v1's reward_version) go on the task that replaces its task.
-        settings = {k: v for k, v in gym.spec(env_id).kwargs.items() if k == "reward_version"}
+        task_fields = {f.name for f in fields(SectionPushTask)}
+        settings = {k: v for k, v in gym.spec(env_id).kwargs.items() if k in task_fields}
         env_kwargs["task"] = SectionPushTask(forces=np.asarray(forces, dtype=float), duration=duration, **settings)
     envs = gym.make_vec(env_id, num_envs=len(starts), max_episode_steps=control_steps + 1, **env_kwargs)
     try:
